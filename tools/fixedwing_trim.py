@@ -198,8 +198,37 @@ def _thrust_shortfall(model, airspeed, altitude, gamma, turn_rate, z, env) -> st
     return None
 
 
+def _lift_shortfall(model, airspeed, gamma, z, lo, hi, env) -> str | None:
+    """'not enough lift ...' when no angle of attack below the stall (with any elevator
+    inside its limits, full thrust helping) carries the weight component, else None."""
+    spec = model.spec
+    rho = float(env[ENV_RHO])
+    q_s = 0.5 * rho * airspeed ** 2 * spec.geometry.wing_area_m2
+    phi = z[6] if z.size > 6 else 0.0
+    needed = model.mass_kg * env[ENV_GRAVITY] * math.cos(gamma) / max(math.cos(phi), 1e-6)
+    full = model.max_thrust_n(env, airspeed)
+    best, best_alpha = -math.inf, 0.0
+    for alpha in np.linspace(lo[0], hi[0], 121):
+        for de in (lo[2], z[2], hi[2]):
+            fx, _, fz, *_ = aero_wrench_nb(model.params, float(alpha), 0.0, airspeed, rho,
+                                           0.0, 0.0, 0.0, float(de), 0.0, 0.0)
+            lift = fx * math.sin(alpha) - fz * math.cos(alpha) + full * math.sin(alpha)
+            if lift > best:
+                best, best_alpha = lift, float(alpha)
+    if best < needed:
+        return (f"not enough lift: {needed:.4g} N needed (CL {needed / q_s:.3g} at dynamic "
+                f"pressure {q_s / spec.geometry.wing_area_m2:.4g} Pa), the wing gives at most "
+                f"{best:.4g} N (CL {best / q_s:.3g}) at alpha {math.degrees(best_alpha):.1f} deg, "
+                f"below the stall angle {math.degrees(spec.aero.alpha_stall_rad):.1f} deg "
+                f"-- too slow for this altitude")
+    return None
+
+
 def _failure(model, airspeed, altitude, gamma, turn_rate, z, res, lo, hi, env) -> TrimError:
     reasons = []
+    lift = _lift_shortfall(model, airspeed, gamma, z, lo, hi, env)
+    if lift:
+        reasons.append(lift)
     shortfall = _thrust_shortfall(model, airspeed, altitude, gamma, turn_rate, z, env)
     if shortfall:
         reasons.append(shortfall)

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from skyloop.errors import VehicleConfigError
+from skyloop.errors import TrimError, VehicleConfigError
 from tools.fixedwing_trim import trim_fixedwing
 from vehicles import Aircraft, load_vehicle
 from vehicles.atmosphere import RHO0_KG_M3
@@ -108,6 +108,19 @@ def test_stall_model_bounds_the_lift(learjet):
         cl.append((fx * math.sin(alpha) - fz * math.cos(alpha)) / (0.5 * 200.0 ** 2 * model.spec.geometry.wing_area_m2))
     assert max(cl) < a.CL0 + a.CLa * a.alpha_stall_rad          # peaks before the linear law
     assert cl[-2] < cl[2] and cl[-1] < 0.7 * max(cl)            # and falls past the stall
+
+
+@pytest.mark.parametrize("airspeed", [60.0, 80.0, 100.0])
+def test_too_slow_for_the_altitude_names_the_lift_limit(learjet, airspeed):
+    """At its 40 000 ft cruise altitude the Learjet needs CL = W / (q S) far above what the
+    wing gives below the stall: the error says so (not just "no equilibrium")."""
+    model, _ = learjet
+    rho = model.default_env(12168.0)[3]
+    s = model.spec.geometry.wing_area_m2
+    cl_needed = model.mass_kg * 9.80665 / (0.5 * rho * airspeed ** 2 * s)
+    with pytest.raises(TrimError, match=rf"learjet24: cannot trim at {airspeed:.2f} m/s.*not enough "
+                       rf"lift.*CL {cl_needed:.3g} .*below the stall angle 12.0 deg"):
+        trim_fixedwing(model, airspeed_m_s=airspeed, altitude_m=12168.0)
 
 
 def test_servo_lag_rate_and_position_limits(learjet):

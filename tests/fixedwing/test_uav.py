@@ -92,7 +92,9 @@ def test_coordinated_turn(uav):
     assert turn.alpha_rad > level.alpha_rad
 
 
-@pytest.mark.parametrize("airspeed, why", [(12.0, "elevator at its lower limit"),
+@pytest.mark.parametrize("airspeed, why", [(8.0, r"not enough lift: 107.9 N needed \(CL 5 at.*"
+                                                r"below the stall angle 26.9 deg"),
+                                           (12.0, "elevator at its lower limit"),
                                            (40.0, "not enough thrust.*throttle at its upper limit"),
                                            (60.0, "not enough thrust: full throttle gives -")])
 def test_impossible_trims_name_what_ran_out(uav, airspeed, why):
