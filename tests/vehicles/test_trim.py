@@ -39,7 +39,11 @@ def test_y6_coaxial_loss_raises_trim_speeds():
 
 @pytest.mark.parametrize("name", MULTIROTORS)
 def test_ten_seconds_from_trim_stays_put(name):
-    """From trim, no wind, state of charge held: within 1 mm and 1e-4 rad after 10 s."""
+    """From trim, no wind, state of charge held: within 1 mm and 1e-4 rad after 10 s.
+
+    The trim is an equilibrium of the state at a given state of charge.  With the pack
+    draining, the open-loop trim commands lose thrust as the voltage falls (the vehicle
+    sinks ~0.4-0.6 m in 10 s): that is the battery model working, tested below."""
     model = model_of(name)
     trim = trim_hover(model, alt_amsl_m=DEFAULT_HOME.alt_m + 20.0)
     x0 = trim.x.copy()
@@ -49,6 +53,21 @@ def test_ten_seconds_from_trim_stays_put(name):
     ac.run_for(10.0)
     assert np.linalg.norm(ac.position_ned - x0[0:3]) < 1e-3
     assert np.max(np.abs(quat_to_euler(ac.quaternion) - quat_to_euler(x0[6:10]))) < 1e-4
+
+
+def test_from_trim_with_the_pack_draining_it_sinks_as_the_voltage_falls():
+    model = model_of("quad-x")
+    trim = trim_hover(model, alt_amsl_m=DEFAULT_HOME.alt_m + 20.0)
+    x0 = trim.x.copy()
+    x0[2] = -20.0
+    ac = Aircraft(model, state=x0, battery_drain=True)
+    v0 = ac.battery_state["voltage_v"]
+    ac.set_commands(trim.u)
+    ac.run_for(10.0)
+    assert 0.05 < ac.position_ned[2] - x0[2] < 2.0           # sinking, not falling
+    assert ac.velocity_ned[2] > 0.0
+    assert np.all(ac.rotor_speeds < trim.rotor_speeds_rad_s)
+    assert ac.battery_state["voltage_v"] < v0
 
 
 def test_trim_depends_on_air_density():
