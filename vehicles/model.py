@@ -33,20 +33,11 @@ def standard_env(alt_amsl_m: float = DEFAULT_HOME.alt_m, voltage_v: float = 0.0,
     return env
 
 
-class MultirotorModel:
-    """Generic multirotor model for any :class:`MultirotorSpec`."""
+class SpecModel:
+    """What every vehicle model reads straight off its spec (``self.spec``): name, mass,
+    inertia (kg m^2, body FRD), battery, and the default environment at an altitude."""
 
-    kind = "multirotor"
-
-    def __init__(self, spec: MultirotorSpec, ground_d_m: float = 0.0) -> None:
-        self.spec = spec
-        self.params, self.table = pack_multirotor(spec, ground_d_m)
-        self.n_rotors = spec.n_rotors
-        self.n_states = N_RIGID + self.n_rotors
-        self.n_inputs = self.n_rotors
-        self.state_names = RIGID_STATE_NAMES + tuple(f"omega{i + 1}" for i in range(self.n_rotors))
-        self.input_names = tuple(f"motor{i + 1}" for i in range(self.n_rotors))
-        self.step_kernel = multirotor_step_nb
+    spec: Any
 
     @property
     def name(self) -> str:
@@ -65,7 +56,24 @@ class MultirotorModel:
         return self.spec.battery
 
     def default_env(self, alt_amsl_m: float = DEFAULT_HOME.alt_m) -> np.ndarray:
+        """ISA air at ``alt_amsl_m``, calm, the battery's open-circuit voltage."""
         return standard_env(alt_amsl_m, self.spec.battery.ocv_v(self.spec.battery.initial_soc))
+
+
+class MultirotorModel(SpecModel):
+    """Generic multirotor model for any :class:`MultirotorSpec`."""
+
+    kind = "multirotor"
+
+    def __init__(self, spec: MultirotorSpec, ground_d_m: float = 0.0) -> None:
+        self.spec = spec
+        self.params, self.table = pack_multirotor(spec, ground_d_m)
+        self.n_rotors = spec.n_rotors
+        self.n_states = N_RIGID + self.n_rotors
+        self.n_inputs = self.n_rotors
+        self.state_names = RIGID_STATE_NAMES + tuple(f"omega{i + 1}" for i in range(self.n_rotors))
+        self.input_names = tuple(f"motor{i + 1}" for i in range(self.n_rotors))
+        self.step_kernel = multirotor_step_nb
 
     def initial_state(self, position_ned_m=(0.0, 0.0, 0.0), euler_rad=(0.0, 0.0, 0.0),
                       velocity_body_m_s=(0.0, 0.0, 0.0), rates_rad_s=(0.0, 0.0, 0.0),

@@ -26,13 +26,11 @@ from vehicles.fixedwing.params import (E_FAIL, E_X, E_Z, FP_ALPHA_REF, FP_B, FP_
                                        X_DE, X_ENG)
 from vehicles.fixedwing.propulsion import jet_thrust_nb, propeller_nb
 from vehicles.fixedwing.spec import COEFFICIENT_NAMES, FixedWingSpec, JetSpec
-from vehicles.geodesy import DEFAULT_HOME
 from vehicles.layout import (ENV_RHO, ENV_VOLT, P_CRASH_SPEED, P_CRASH_TILT, P_GROUND_D,
                              P_GROUND_MODE, P_J, P_JINV, P_MASS, X_QW)
-from vehicles.model import standard_env
+from vehicles.model import RIGID_STATE_NAMES, SpecModel
 from vehicles.rotation import dcm_ned_from_frd, euler_to_quat
 
-RIGID_STATE_NAMES = ("pn", "pe", "pd", "u", "v", "w", "qw", "qx", "qy", "qz", "p", "q", "r")
 EXTRA_STATE_NAMES = ("delta_e", "delta_a", "delta_r", "engine")
 INPUT_NAMES = ("elevator", "aileron", "rudder", "throttle")
 # ArduPilot Plane's default output channels: 1 aileron, 2 elevator, 3 throttle, 4 rudder
@@ -85,7 +83,7 @@ def pack_fixedwing(spec: FixedWingSpec, ground_d_m: float = 0.0) -> tuple[np.nda
     return p, tbl
 
 
-class FixedWingModel:
+class FixedWingModel(SpecModel):
     """Generic stability-derivative fixed-wing model for any :class:`FixedWingSpec`."""
 
     kind = "fixedwing"
@@ -98,26 +96,6 @@ class FixedWingModel:
         self.state_names = RIGID_STATE_NAMES + EXTRA_STATE_NAMES
         self.input_names = INPUT_NAMES
         self.step_kernel = fixedwing_step_nb
-
-    @property
-    def name(self) -> str:
-        return self.spec.name
-
-    @property
-    def mass_kg(self) -> float:
-        return self.spec.mass_kg
-
-    @property
-    def inertia(self) -> np.ndarray:
-        return self.spec.inertia
-
-    @property
-    def battery(self):
-        return self.spec.battery
-
-    def default_env(self, alt_amsl_m: float = DEFAULT_HOME.alt_m) -> np.ndarray:
-        """ISA air at ``alt_amsl_m``, calm, the battery's open-circuit voltage."""
-        return standard_env(alt_amsl_m, self.spec.battery.ocv_v(self.spec.battery.initial_soc))
 
     def initial_state(self, position_ned_m=(0.0, 0.0, 0.0), euler_rad=(0.0, 0.0, 0.0),
                       velocity_body_m_s=(0.0, 0.0, 0.0), rates_rad_s=(0.0, 0.0, 0.0),
