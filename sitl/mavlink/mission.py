@@ -208,10 +208,16 @@ class MissionService:
         mt = getattr(msg, "mission_type", 0)
         return mt if mt in TYPES else None
 
-    def _count(self, peer, msg) -> None:
+    def _supported_type(self, peer, msg) -> int | None:
+        """The message's mission type, or None after answering MAV_MISSION_UNSUPPORTED."""
         mt = self._type(msg)
         if mt is None:
             self.ack(peer, M.MAV_MISSION_UNSUPPORTED, getattr(msg, "mission_type", 0))
+        return mt
+
+    def _count(self, peer, msg) -> None:
+        mt = self._supported_type(peer, msg)
+        if mt is None:
             return
         if self._busy(peer, mt):
             return
@@ -228,9 +234,8 @@ class MissionService:
     def _partial(self, peer, msg) -> None:
         """MISSION_WRITE_PARTIAL_LIST: replace items start..end (end may be one past the
         last item: appended), as ArduPilot."""
-        mt = self._type(msg)
+        mt = self._supported_type(peer, msg)
         if mt is None:
-            self.ack(peer, M.MAV_MISSION_UNSUPPORTED, getattr(msg, "mission_type", 0))
             return
         if self._busy(peer, mt, others_only=False):
             return
@@ -303,9 +308,8 @@ class MissionService:
         self.ack(up.peer, result, up.mission_type, up.sysid, up.compid)
 
     def _request_list(self, peer, msg) -> None:
-        mt = self._type(msg)
+        mt = self._supported_type(peer, msg)
         if mt is None:
-            self.ack(peer, M.MAV_MISSION_UNSUPPORTED, getattr(msg, "mission_type", 0))
             return
         if self._busy(peer, mt, others_only=False):
             return
@@ -314,9 +318,8 @@ class MissionService:
                                                   len(self.stored(mt)), mt))
 
     def _request_item(self, peer, msg) -> None:
-        mt = self._type(msg)
+        mt = self._supported_type(peer, msg)
         if mt is None:
-            self.ack(peer, M.MAV_MISSION_UNSUPPORTED, getattr(msg, "mission_type", 0))
             return
         if msg.get_type() == "MISSION_REQUEST_INT" and self._busy(peer, mt, others_only=False):
             return                                  # no download while uploading (ArduPilot)
@@ -329,9 +332,8 @@ class MissionService:
         peer.send(self.item_msg(peer, items[msg.seq], mt, msg.get_type() == "MISSION_REQUEST_INT"))
 
     def _clear(self, peer, msg) -> None:
-        mt = self._type(msg)
+        mt = self._supported_type(peer, msg)
         if mt is None:
-            self.ack(peer, M.MAV_MISSION_UNSUPPORTED, getattr(msg, "mission_type", 0))
             return
         if self._busy(peer, mt):
             return
