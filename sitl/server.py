@@ -33,7 +33,6 @@ from sitl.mavlink.streams import Streams
 from sitl.sim_params import LINK_PARAMS, SIM_PARAMS, apply_sim_param
 from sitl.simulation import SimConfig, Simulation
 from autopilot.params import ParameterTable
-from skyloop import __version__
 from vehicles import DEFAULT_HOME, GeoPoint, WindSpec
 
 log = logging.getLogger(__name__)

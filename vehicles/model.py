@@ -59,6 +59,28 @@ class SpecModel:
         """ISA air at ``alt_amsl_m``, calm, the battery's open-circuit voltage."""
         return standard_env(alt_amsl_m, self.spec.battery.ocv_v(self.spec.battery.initial_soc))
 
+    def _rigid_state(self, position_ned_m, euler_rad, velocity_body_m_s, rates_rad_s) -> np.ndarray:
+        """A state vector (length ``n_states``) with the 13 rigid-body states filled in."""
+        x = np.zeros(self.n_states)
+        x[0:3] = position_ned_m
+        x[3:6] = velocity_body_m_s
+        x[X_QW:X_QW + 4] = euler_to_quat(*euler_rad)
+        x[10:13] = rates_rad_s
+        return x
+
+    def derivatives(self, t: float, x: np.ndarray, u: np.ndarray,
+                    params: dict[str, Any] | None = None) -> np.ndarray:
+        """dx/dt (python-control ``updfcn`` signature) from the kind's derivatives kernel;
+        ``params['env']`` overrides the environment (default: :meth:`default_env`)."""
+        env = (params or {}).get("env")
+        if env is None:
+            env = self.default_env()
+        out = np.empty(self.n_states)
+        self.derivatives_kernel(np.ascontiguousarray(x, dtype=float),
+                                np.ascontiguousarray(u, dtype=float),
+                                np.ascontiguousarray(env, dtype=float), self.params, self.table, out)
+        return out
+
 
 class MultirotorModel(SpecModel):
     """Generic multirotor model for any :class:`MultirotorSpec`."""
@@ -74,32 +96,16 @@ class MultirotorModel(SpecModel):
         self.state_names = RIGID_STATE_NAMES + tuple(f"omega{i + 1}" for i in range(self.n_rotors))
         self.input_names = tuple(f"motor{i + 1}" for i in range(self.n_rotors))
         self.step_kernel = multirotor_step_nb
+        self.derivatives_kernel = multirotor_derivatives_nb
 
     def initial_state(self, position_ned_m=(0.0, 0.0, 0.0), euler_rad=(0.0, 0.0, 0.0),
                       velocity_body_m_s=(0.0, 0.0, 0.0), rates_rad_s=(0.0, 0.0, 0.0),
                       rotor_speeds_rad_s=None) -> np.ndarray:
         """A full state vector from readable pieces (rotors stopped unless given)."""
-        x = np.zeros(self.n_states)
-        x[0:3] = position_ned_m
-        x[3:6] = velocity_body_m_s
-        x[X_QW:X_QW + 4] = euler_to_quat(*euler_rad)
-        x[10:13] = rates_rad_s
+        x = self._rigid_state(position_ned_m, euler_rad, velocity_body_m_s, rates_rad_s)
         if rotor_speeds_rad_s is not None:
             x[N_RIGID:] = rotor_speeds_rad_s
         return x
-
-    def derivatives(self, t: float, x: np.ndarray, u: np.ndarray,
-                    params: dict[str, Any] | None = None) -> np.ndarray:
-        """dx/dt (python-control ``updfcn`` signature); ``params['env']`` overrides the
-        environment (default: :meth:`default_env`)."""
-        env = (params or {}).get("env")
-        if env is None:
-            env = self.default_env()
-        out = np.empty(self.n_states)
-        multirotor_derivatives_nb(np.ascontiguousarray(x, dtype=float),
-                                  np.ascontiguousarray(u, dtype=float),
-                                  np.ascontiguousarray(env, dtype=float), self.params, self.table, out)
-        return out
 
     def commands_from_pwm(self, pwm_us) -> np.ndarray:
         """ESC pulse widths (us, one per motor) -> normalised commands (pwm_min..max -> 0..1)."""

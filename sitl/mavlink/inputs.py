@@ -13,7 +13,6 @@ from __future__ import annotations
 import math
 
 from autopilot import Mode
-from autopilot.io import PilotInput
 from autopilot.location import Location
 from sitl.mavlink.codec import finite, mavlink as M
 

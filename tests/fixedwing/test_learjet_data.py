@@ -46,7 +46,7 @@ def test_side_force_due_to_sideslip_is_negative(spec):
 
 
 def test_cmq_and_cnr_follow_table1_table4_not_the_listings(spec):
-    q, s, c, b, v = 134.6, 230.0, 7.0, 34.0, 677.0
+    q, s, c, v = 134.6, 230.0, 7.0, 677.0
     assert q * s * c * c * spec.aero.Cmq / (2 * 18800 * v) == pytest.approx(-0.9237, abs=1e-4)
     assert spec.aero.Cmq != -18.6 and spec.aero.Cnr != -0.24
 

@@ -1,5 +1,4 @@
 """A real pymavlink client against a running SITL (real UDP sockets)."""
-import pytest
 from pymavlink import mavutil
 
 from autopilot.mission import MissionItem

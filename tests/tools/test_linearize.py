@@ -12,7 +12,7 @@ from tools.trim import trim_hover
 from vehicles import make_model
 from vehicles.layout import ENV_RHO, ENV_VOLT
 from vehicles.atmosphere import RHO0_KG_M3
-from vehicles.spec import DragSpec, PropulsionSpec
+from vehicles.spec import DragSpec
 
 from tests.conftest import MULTIROTORS, model_of, spec_of
 

@@ -10,7 +10,6 @@ from tools.trim import trim_hover
 from vehicles import Aircraft, make_model
 from vehicles.atmosphere import RHO0_KG_M3
 from vehicles.battery import BatterySpec
-from vehicles.layout import N_RIGID
 from vehicles.spec import DragSpec
 
 from tests.conftest import model_of, spec_of

@@ -11,7 +11,6 @@ roll right, trailing edge left) and ``throttle`` 0..1.
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
 
@@ -29,7 +28,7 @@ from vehicles.fixedwing.spec import COEFFICIENT_NAMES, FixedWingSpec, JetSpec
 from vehicles.layout import (ENV_RHO, ENV_VOLT, P_CRASH_SPEED, P_CRASH_TILT, P_GROUND_D,
                              P_GROUND_MODE, P_J, P_JINV, P_MASS, X_QW)
 from vehicles.model import RIGID_STATE_NAMES, SpecModel
-from vehicles.rotation import dcm_ned_from_frd, euler_to_quat
+from vehicles.rotation import dcm_ned_from_frd
 
 EXTRA_STATE_NAMES = ("delta_e", "delta_a", "delta_r", "engine")
 INPUT_NAMES = ("elevator", "aileron", "rudder", "throttle")
@@ -96,33 +95,16 @@ class FixedWingModel(SpecModel):
         self.state_names = RIGID_STATE_NAMES + EXTRA_STATE_NAMES
         self.input_names = INPUT_NAMES
         self.step_kernel = fixedwing_step_nb
+        self.derivatives_kernel = fixedwing_derivatives_nb
 
     def initial_state(self, position_ned_m=(0.0, 0.0, 0.0), euler_rad=(0.0, 0.0, 0.0),
                       velocity_body_m_s=(0.0, 0.0, 0.0), rates_rad_s=(0.0, 0.0, 0.0),
                       surfaces_rad=(0.0, 0.0, 0.0), engine_level: float = 0.0) -> np.ndarray:
         """A full state vector from readable pieces (at rest, surfaces neutral unless given)."""
-        x = np.zeros(self.n_states)
-        x[0:3] = position_ned_m
-        x[3:6] = velocity_body_m_s
-        x[X_QW:X_QW + 4] = euler_to_quat(*euler_rad)
-        x[10:13] = rates_rad_s
+        x = self._rigid_state(position_ned_m, euler_rad, velocity_body_m_s, rates_rad_s)
         x[X_DE:X_DE + 3] = surfaces_rad
         x[X_ENG] = engine_level
         return x
-
-    def derivatives(self, t: float, x: np.ndarray, u: np.ndarray,
-                    params: dict[str, Any] | None = None) -> np.ndarray:
-        """dx/dt (python-control ``updfcn`` signature); ``params['env']`` overrides the
-        environment (default: :meth:`default_env`)."""
-        env = (params or {}).get("env")
-        if env is None:
-            env = self.default_env()
-        out = np.empty(self.n_states)
-        fixedwing_derivatives_nb(np.ascontiguousarray(x, dtype=float),
-                                 np.ascontiguousarray(u, dtype=float),
-                                 np.ascontiguousarray(env, dtype=float), self.params, self.table,
-                                 out)
-        return out
 
     def apply_motor_failure(self, table: np.ndarray, mask: int, multiplier: float) -> None:
         """Scale the thrust of the engines in bit ``mask`` (bit 0 = engine 1) by
