@@ -23,6 +23,7 @@ import numpy as np
 from autopilot.io import EventKind, Severity
 from sitl.mavlink.codec import mavlink as M
 from sitl.mavlink.commands import CommandService
+from sitl.mavlink.ftp import FtpService
 from sitl.mavlink.inputs import RC_OVERRIDE_TIMEOUT_S, InputService
 from sitl.mavlink.links import Link, LinkSet, Peer, TcpServerLink, UdpInLink, UdpOutLink
 from sitl.mavlink.messages import heartbeat, home_position
@@ -129,7 +130,8 @@ class SitlServer:
         self.missions = MissionService(self.link, self.text, self.broadcast)
         self.commands = CommandService(self.link, self.streams, self.text, self.send_autopilot_version)
         self.inputs = InputService(self.link, self.text)
-        self.services = (self.inputs, self.commands, self.params, self.missions)
+        self.services = (self.inputs, self.commands, self.params, self.missions,
+                         FtpService(self.link))
         self._events: list = []
         self.sim.autopilot.on_event(self._events.append)
         self._ticks = 0

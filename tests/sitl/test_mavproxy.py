@@ -110,7 +110,7 @@ def test_mavproxy_guided_takeoff_then_auto_mission(tmp_path):
     try:
         with sitl_server(port, speedup=SPEEDUP) as sitl:
             ap = sitl.server.sim.autopilot
-            mp.send("set param_ftp False")      # the SITL has no MAVFTP: fetch with PARAM_REQUEST_LIST
+            mp.send("set param_ftp False")      # as the issue scripts it; without it the FTP NAK makes MAVProxy fall back (below)
             mp.expect("online system 1", 30)
             line = mp.expect(" parameters", 60)  # "Received N parameters": the whole list came
             assert re.search(r"Received (\d+) parameters", line), line
@@ -154,5 +154,27 @@ def test_mavproxy_guided_takeoff_then_auto_mission(tmp_path):
             assert sitl.server.stats["handler_errors"] == 0
             # the disabled fence reads healthy in SYS_STATUS (MAVProxy says "fence breach" otherwise)
             assert not [line for line in mp.lines if "fence breach" in line]
+    finally:
+        mp.close()
+
+
+def test_mavproxy_default_param_ftp_falls_back_at_once(tmp_path):
+    """With MAVProxy's default ``param_ftp`` on it asks for @PARAM/param.pck over MAVLink
+    FTP first; the vehicle NAKs (FileNotFound), so MAVProxy falls back to PARAM_REQUEST_LIST
+    straight away instead of retrying for seconds."""
+    port = free_udp_port()
+    mp = MavProxy(port, tmp_path)
+    try:
+        with sitl_server(port, speedup=1.0) as sitl:
+            mp.expect("online system 1", 30)
+            t0 = time.monotonic()
+            line = mp.expect(" parameters", 30)
+            took = time.monotonic() - t0
+            assert int(re.search(r"Received (\d+) parameters", line).group(1)) == \
+                len(sitl.server.store.names)
+            # measured: 2.0 s with the NAK, 12.1 s ("FTP: request timed out") when ignored
+            assert took < 6.0, f"parameters took {took:.1f} s"
+            assert not [ln for ln in mp.lines if "FTP: request timed out" in ln]
+            assert sitl.server.stats["handler_errors"] == 0
     finally:
         mp.close()

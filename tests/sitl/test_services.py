@@ -1138,3 +1138,46 @@ def test_udp_parser_does_not_let_a_truncated_frame_swallow_the_next_datagrams():
     # a frame split across two datagrams still joins up
     assert udp.feed(big[:20]) == [] and [m.get_type() for m in udp.feed(big[20:] + command)] == \
         ["STATUSTEXT", "COMMAND_LONG"]
+
+
+# -- MAVLink FTP -----------------------------------------------------------------------------
+def _ftp(h: Harness, seq: int, opcode: int, data: bytes = b"", session: int = 0, target=(1, 1)):
+    payload = struct.pack("<HBBBBBBI", seq, session, opcode, len(data), 0, 0, 0, 0) + data
+    h.send("file_transfer_protocol", 0, *target, list(payload.ljust(251, b"\0")))
+    return h.take("FILE_TRANSFER_PROTOCOL")
+
+
+def _ftp_reply(msg):
+    seq, session, opcode, size, req, _burst, _pad, offset = struct.unpack_from("<HBBBBBBI", bytes(msg.payload))
+    return seq, session, opcode, size, req, bytes(msg.payload)[12:12 + size]
+
+
+@pytest.mark.parametrize("opcode, reply, error", [
+    (4, 129, 10),           # OpenFileRO "@PARAM/param.pck" -> NAK FileNotFound (MAVProxy falls back)
+    (3, 129, 10),           # ListDirectory -> FileNotFound
+    (14, 129, 10),          # CalcFileCRC32 -> FileNotFound
+    (6, 129, 9),            # CreateFile -> FileProtected
+    (5, 129, 4),            # ReadFile without a session -> InvalidSession
+    (15, 129, 4),           # BurstReadFile -> InvalidSession
+    (1, 128, None),         # TerminateSession -> ACK
+    (2, 128, None),         # ResetSessions -> ACK
+    (77, 129, 7),           # nonsense opcode -> UnknownCommand
+])
+def test_ftp_requests_are_answered_as_by_an_empty_read_only_file_system(h, opcode, reply, error):
+    got = _ftp(h, 41, opcode, b"@PARAM/param.pck?withdefaults=1", session=3)
+    assert len(got) == 1
+    m = got[0]
+    assert (m.target_system, m.target_component, m.target_network) == (GCS_SYS, GCS_COMP, 0)
+    seq, session, op, size, req, data = _ftp_reply(m)
+    assert (seq, session, op, req) == (42, 3, reply, opcode)
+    assert data == (b"" if error is None else bytes([error]))
+
+
+def test_ftp_for_another_vehicle_or_replies_are_ignored(h):
+    assert _ftp(h, 1, 4, b"x", target=(7, 1)) == []
+    assert _ftp(h, 1, 128) == []                     # an ACK is not a request
+    seq, *_ = _ftp_reply(_ftp(h, 65535, 4, b"x")[0])
+    assert seq == 0                                  # the sequence number wraps
+    h.send("file_transfer_protocol", 0, 1, 1, [0] * 251)   # opcode None
+    assert _ftp_reply(h.one("FILE_TRANSFER_PROTOCOL"))[2] == 129
+    assert h.server.stats["handler_errors"] == 0
