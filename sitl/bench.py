@@ -95,7 +95,31 @@ def simulation_rtf(vehicle: str, sim_seconds: float) -> dict:
     for _ in range(ticks):
         sim.tick()
     wall = time.perf_counter() - t0
-    return {"rtf": ticks * sim.ap_period_us * 1e-6 / wall, "tick_us": wall / ticks * 1e6}
+    physics_us = _physics_per_tick_us(sim, ticks)
+    tick_us = wall / ticks * 1e6
+    ap_us = max(tick_us - physics_us, 1e-3)
+    return {"rtf": ticks * sim.ap_period_us * 1e-6 / wall, "tick_us": tick_us,
+            # the same ticks' physics stepped alone (Aircraft.step: its call overhead makes
+            # this an upper bound of the physics share) and the rest: sensors + autopilot
+            "physics_per_tick_us": physics_us, "autopilot_tick_us": ap_us,
+            "autopilot_ticks_per_s": 1e6 / ap_us}
+
+
+def _physics_per_tick_us(sim: Simulation, ticks: int, block: int = 400) -> float:
+    """Wall time per autopilot period of stepping the vehicle alone, commands held, from
+    the state the run ended in (restored every ``block`` ticks so it stays airborne)."""
+    ac = sim.aircraft
+    x0, aux0, batt0 = ac.x.copy(), ac.aux.copy(), ac.batt.copy()
+    per_tick = [(k + 1) * sim.ap_period_us // ac.dt_us - k * sim.ap_period_us // ac.dt_us
+                for k in range(block)]
+    wall = 0.0
+    for _ in range(max(1, ticks // block)):
+        ac.x[:], ac.aux[:], ac.batt[:] = x0, aux0, batt0
+        t0 = time.perf_counter()
+        for n in per_tick:
+            ac.step(n)
+        wall += time.perf_counter() - t0
+    return wall / (max(1, ticks // block) * block) * 1e6
 
 
 def loop_rtf(vehicle: str, sim_seconds: float, record: bool) -> dict:
@@ -203,6 +227,9 @@ def _print(r: dict) -> None:
           f"   (batched {b['batched_step_us']:.2f} us)")
     print(f"  simulation, lockstep     {s['tick_us']:8.2f} us/tick   RTF {s['rtf']:7.1f}x"
           f"   = {q['simulation_x_baseline']:.1f} x baseline")
+    print(f"    of which autopilot     {s['autopilot_tick_us']:8.2f} us/tick   "
+          f"{s['autopilot_ticks_per_s']:10.0f} ticks/s (400 Hz tick + sensors; physics "
+          f"{s['physics_per_tick_us']:.2f} us)")
     print(f"  whole loop, lockstep     {lp['tick_us']:8.2f} us/tick   RTF {lp['rtf']:7.1f}x"
           f"   = {q['loop_x_baseline']:.1f} x baseline  ({rec}, {lp['messages_per_sim_s']:.0f} msg/sim s)")
     if lp["recording"]:

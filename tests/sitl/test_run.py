@@ -158,6 +158,10 @@ def test_bench_json_reports_ratios():
     assert ratios["loop_x_baseline"] == pytest.approx(
         r["baseline"]["steps_per_s"] / 1000.0 / r["loop"]["rtf"])
     assert r["realtime"]["samples"] > 10 and r["realtime"]["p99_ms"] >= r["realtime"]["p50_ms"]
+    s = r["simulation"]
+    assert 0 < s["physics_per_tick_us"] < s["tick_us"]
+    assert s["autopilot_tick_us"] == pytest.approx(s["tick_us"] - s["physics_per_tick_us"])
+    assert s["autopilot_ticks_per_s"] == pytest.approx(1e6 / s["autopilot_tick_us"])
 
 
 def test_sitl_timeout_is_a_timeout_error():
