@@ -19,6 +19,7 @@ from autopilot import Airframe, Autopilot, ParameterTable
 from autopilot.airframe import FRAME_CLASS
 from autopilot.layout import G_TRUTH
 from autopilot.io import BatteryReading, GpsReading, PilotInput
+from skyloop.errors import VehicleKindError
 from vehicles import DEFAULT_HOME, Aircraft, GeoPoint, WindSpec, load_vehicle, make_model
 from vehicles.frames import allocation_matrix
 from vehicles.geodesy import geodetic_to_ned
@@ -29,6 +30,7 @@ from sitl.fastpath import physics_imu_nb, tick_nb
 
 US = 1_000_000
 TRUTH_EKF_TYPE = 10
+KIND_NAMES = {"fixedwing": "fixed-wing aircraft"}
 
 
 def airframe_from_spec(spec) -> Airframe:
@@ -81,6 +83,12 @@ class Simulation:
         cfg = config or SimConfig(**kw)
         self.config = cfg
         self.spec = load_vehicle(cfg.vehicle)
+        if self.spec.kind != "multirotor":
+            raise VehicleKindError(
+                f"{self.spec.name} is a {KIND_NAMES.get(self.spec.kind, self.spec.kind)}: the internal autopilot (and "
+                f"so run/fly/bench) flies multirotors only; fly it open-loop with `skyloop "
+                f"response --vehicle {self.spec.name} --nonlinear`, or analyse it with trim, "
+                f"linearize, modes, sweep and design")
         self.model = make_model(self.spec)
         self.aircraft = Aircraft(self.model, home=cfg.home, wind=cfg.wind, seed=cfg.seed,
                                  physics_rate_hz=cfg.physics_rate_hz,

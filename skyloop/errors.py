@@ -14,6 +14,11 @@ class VehicleConfigError(SkyloopError, ValueError):
     """A vehicle definition (TOML file or dataclass) is missing a field or is unphysical."""
 
 
+class VehicleKindError(SkyloopError, ValueError):
+    """A valid vehicle of a kind the requested tool does not handle (e.g. an aircraft
+    given to the multirotor autopilot)."""
+
+
 class ParameterError(SkyloopError, ValueError):
     """A parameter name is unknown or its value is out of range."""
 

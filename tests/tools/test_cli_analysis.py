@@ -2,6 +2,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -62,4 +63,16 @@ def test_bad_vehicle_is_a_clear_error():
     proc = skyloop("trim", "--vehicle", "no-such", check=False)
     assert proc.returncode == 2
     assert "unknown vehicle 'no-such'" in proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+@pytest.mark.parametrize("command", [("run", "--no-log", "--duration", "1"),
+                                     ("fly", "--no-log", "--mission",
+                                      str(Path(__file__).resolve().parents[2] / "missions" / "square.waypoints")),
+                                     ("bench", "--no-log", "--repeat", "1")])
+def test_aircraft_given_to_the_multirotor_autopilot_is_a_clear_error(command):
+    proc = skyloop(command[0], "--vehicle", "aerosonde", *command[1:], check=False)
+    assert proc.returncode == 2
+    assert "aerosonde is a fixed-wing aircraft: the internal autopilot" in proc.stderr
+    assert "skyloop response --vehicle aerosonde --nonlinear" in proc.stderr
     assert "Traceback" not in proc.stderr
