@@ -30,6 +30,7 @@ from autopilot import Mode
 from autopilot.io import EventKind
 from autopilot.mission import (NAV_LAND, NAV_RETURN_TO_LAUNCH, NAV_TAKEOFF, NAV_WAYPOINT,
                                RELATIVE_FRAMES, MissionItem)
+from sitl import argtypes
 from sitl.missionfile import load_mission, save_mission
 from sitl.simulation import SimConfig, Simulation
 from skyloop.errors import MissionError, SkyloopError
@@ -119,6 +120,9 @@ def fly(items: list[MissionItem], config: SimConfig, timeout_s: float = 900.0,
     ``recorder``: a :class:`sitl.recording.Recorder` to attach to the simulation (the
     caller closes it); it gets what re-simulating the flight needs as metadata."""
     sim = Simulation(config)
+    if fail_motor is not None and not 1 <= fail_motor[0] <= sim.model.n_inputs:
+        raise SkyloopError(f"--fail-motor: motor {fail_motor[0]} does not exist; {sim.spec.name} "
+                           f"has motors 1-{sim.model.n_inputs}")
     if recorder is not None:
         _attach_recorder(recorder, sim, items, config, timeout_s, fail_motor, command_line)
     ap = sim.autopilot
@@ -254,9 +258,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--wind", default=None, metavar="SPEED,DIR_DEG", help="steady wind, m/s from degrees")
     p.add_argument("--turbulence", default="none", metavar="LEVEL",
                    help="none, light, moderate, severe (MIL-F-8785C) or W20 in m/s")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=argtypes.seed, default=0, help="seed of every noise source")
     p.add_argument("--fail-motor", default=None, metavar="I@T", help="fail motor I (1-based) T s after arming")
-    p.add_argument("--timeout", type=float, default=900.0, metavar="S", help="simulated-time limit")
+    p.add_argument("--timeout", type=argtypes.positive_seconds, default=900.0, metavar="S", help="simulated-time limit")
     p.add_argument("--json", action="store_true")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="set an autopilot parameter")
     log = p.add_mutually_exclusive_group()

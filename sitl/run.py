@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import argparse
 import logging
-import math
 import sys
 from pathlib import Path
 
+from sitl import argtypes
 from sitl.fly import default_log_path
 from sitl.recording.recorder import finalise_on_signals
 from sitl.server import (API_PORT, GCS_PORT, TCP_PORT, UDP_IN_PORT, ServerConfig, SitlServer,
@@ -20,32 +20,20 @@ log = logging.getLogger(__name__)
 DEFAULT_FOXGLOVE_PORT = 8765              # Foxglove's default WebSocket port
 
 
-def _speedup(text: str) -> float:
-    if text == "max":
-        return 0.0
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number or 'max', got {text!r}") from None
-    if not (value > 0 and math.isfinite(value)):
-        raise argparse.ArgumentTypeError(f"speed-up must be positive, got {text!r}")
-    return value
-
-
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--vehicle", default="quad-x", help="vehicle name or .toml path (default quad-x)")
     p.add_argument("--home", default=None, metavar="LAT,LON,ALT",
                    help=f"home location (default {DEFAULT_HOME.lat_deg},{DEFAULT_HOME.lon_deg},{DEFAULT_HOME.alt_m:g})")
-    p.add_argument("--seed", type=int, default=0, help="seed of every noise source")
-    p.add_argument("--speedup", type=_speedup, default=1.0, metavar="X|max",
+    p.add_argument("--seed", type=argtypes.seed, default=0, help="seed of every noise source")
+    p.add_argument("--speedup", type=argtypes.speedup, default=1.0, metavar="X|max",
                    help="simulation time per wall time; 'max' runs lockstep as fast as possible")
-    p.add_argument("--duration", type=float, default=None, metavar="S", help="stop after S s of simulation time")
+    p.add_argument("--duration", type=argtypes.positive_seconds, default=None, metavar="S", help="stop after S s of simulation time")
     p.add_argument("--instance", "-I", type=int, default=0, metavar="N",
                    help="instance N: ports + 10 N, system id N + 1 (ArduPilot's -I)")
     p.add_argument("--out", action="append", default=[], metavar="udp:HOST:PORT", help="extra UDP output (repeatable)")
-    p.add_argument("--udp-in", type=int, default=None, metavar="PORT",
+    p.add_argument("--udp-in", type=argtypes.port, default=None, metavar="PORT",
                    help=f"UDP port to listen on (default {UDP_IN_PORT} + 10 N; 0 disables)")
-    p.add_argument("--tcp", type=int, default=None, metavar="PORT",
+    p.add_argument("--tcp", type=argtypes.port, default=None, metavar="PORT",
                    help=f"TCP server port (default {TCP_PORT} + 10 N; 0 disables)")
     p.add_argument("--no-default-outs", action="store_true",
                    help=f"do not send to 127.0.0.1:{GCS_PORT} and :{API_PORT}")
@@ -57,7 +45,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     log.add_argument("--log", default=None, metavar="PATH",
                      help="flight recording (MCAP); default flights/<UTC time>-<vehicle>.mcap")
     log.add_argument("--no-log", action="store_true", help="do not record the flight")
-    p.add_argument("--foxglove", nargs="?", type=int, const=DEFAULT_FOXGLOVE_PORT, default=None,
+    p.add_argument("--foxglove", nargs="?", type=argtypes.port, const=DEFAULT_FOXGLOVE_PORT, default=None,
                    metavar="PORT", help=f"serve the channels live to Foxglove over WebSocket "
                                         f"(default port {DEFAULT_FOXGLOVE_PORT}; needs the 'live' extra)")
 

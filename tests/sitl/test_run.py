@@ -6,6 +6,7 @@ import subprocess
 import sys
 import threading
 import time
+from pathlib import Path
 
 import pytest
 from pymavlink import mavutil
@@ -14,6 +15,7 @@ from sitl.server import GCS_PORT, TCP_PORT, UDP_IN_PORT, ServerConfig, SitlServe
 from sitl.testing import SitlClient, SitlTimeout, sitl_instance
 
 M = mavutil.mavlink
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _skyloop(args, cwd):
@@ -166,3 +168,23 @@ def test_bench_json_reports_ratios():
 
 def test_sitl_timeout_is_a_timeout_error():
     assert issubclass(SitlTimeout, TimeoutError)
+
+
+@pytest.mark.parametrize("args, message", [
+    (["run", "--seed", "-1"], "argument --seed: expected a whole number >= 0"),
+    (["run", "--tcp", "70000"], "argument --tcp: expected a port number 0-65535"),
+    (["run", "--udp-in", "x"], "argument --udp-in: expected a port number 0-65535"),
+    (["run", "--duration", "-1"], "argument --duration: expected a positive number of seconds"),
+    (["run", "--duration", "nan"], "argument --duration: expected a positive number of seconds"),
+    (["run", "--speedup", "0"], "argument --speedup: speed-up must be positive"),
+    (["fly", "--mission", str(ROOT / "missions" / "square.waypoints"), "--fail-motor", "9@5",
+      "--no-log"], "--fail-motor: motor 9 does not exist; quad-x has motors 1-4"),
+    (["fly", "--mission", str(ROOT / "missions" / "square.waypoints"), "--timeout", "0"],
+     "argument --timeout: expected a positive number of seconds"),
+])
+def test_bad_command_line_values_are_clear_errors(args, message, tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "sitl.cli", *args], capture_output=True,
+                          text=True, timeout=120, cwd=tmp_path)
+    assert proc.returncode == 2, proc.stderr
+    assert message in proc.stderr
+    assert "Traceback" not in proc.stderr
