@@ -60,7 +60,7 @@ def test_hover_holds_position(name, seed):
     same figure for the same seed.  Over seeds 0-59 of quad-x the 20 s wander has mean
     0.14 m; 4 of the 60 exceed 0.2 m (to 0.25 m) -- the sensor noise floor, not a loop
     fault (it was 14 of 60, mean 0.17 m, before the GPS position noise was modelled as
-    the slow wander it is)."""
+    the slow wander it is).  ``python -m tools.hover_hold --seeds 60`` measures it."""
     sim = airborne(name, seed=seed)
     p0 = sim.aircraft.position_ned
     _, pos, eul = record(sim, 20.0, every=4)
