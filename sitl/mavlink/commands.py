@@ -71,6 +71,10 @@ class CommandService:
             if msg.target_system in (0, self.link.sysid):
                 self.set_mode_message(peer, msg)
             return True
+        if kind == "AUTOPILOT_VERSION_REQUEST":       # the deprecated message (Mission Planner)
+            if self.link.for_us(msg):
+                self.send_autopilot_version(peer)
+            return True
         if kind not in ("COMMAND_LONG", "COMMAND_INT"):
             return False
         if not self.link.for_us(msg):

@@ -911,6 +911,10 @@ def test_request_message(h, cmd):
     assert cmd(h, M.MAV_CMD_REQUEST_MESSAGE, 9999).result == M.MAV_RESULT_FAILED
     assert cmd(h, M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, 1).result == ACCEPTED
     assert h.one("AUTOPILOT_VERSION").capabilities == av.capabilities
+    h.send("autopilot_version_request", 1, 1)            # the deprecated message: same answer
+    assert h.one("AUTOPILOT_VERSION").capabilities == av.capabilities
+    h.send("autopilot_version_request", 9, 1)            # another vehicle's
+    h.none("AUTOPILOT_VERSION")
 
 
 def test_preflight_calibration_and_unknown_commands(h, cmd):
