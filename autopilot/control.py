@@ -24,10 +24,14 @@ from autopilot.layout import (
     G_POSXY_P, G_POSZ_P, G_RAT_RLL_D, G_RAT_RLL_FF, G_RAT_RLL_FLTD, G_RAT_RLL_I, G_RAT_RLL_IMAX,
     G_RAT_RLL_P, G_RATE_R_MAX, G_VELXY_D, G_VELXY_FLTD, G_VELXY_I, G_VELXY_IMAX, G_VELXY_P, G_VELZ_I,
     G_VELZ_IMAX, G_VELZ_P, H_POSITION, S_ACC_TGT, S_EUL_TGT, S_GYROF, S_HOVER_THR,
-    S_LIM_RP, S_LIM_THR_HI, S_LIM_THR_LO, S_LIM_YAW, S_MOT_LOST, S_POS, S_POS_TGT, S_Q, S_RATE_DF,
+    S_LEAN_MARGIN, S_LIM_RP, S_LIM_THR_HI, S_LIM_THR_LO, S_LIM_YAW, S_MOT_LOST, S_POS, S_POS_TGT, S_Q, S_RATE_DF,
     S_RATE_EPREV, S_RATE_I, S_RATE_TGT, S_SH_EUL, S_SH_RATE, S_THRUST, S_TIME, S_TORQUE, S_VEL,
     S_VEL_DF, S_VEL_EPREV, S_VEL_I, S_VEL_TGT, SP_ACC, SP_ACCEL_XY, SP_POS, SP_SPEED_DN, SP_SPEED_UP, SP_SPEED_XY,
     SP_T, SP_THROTTLE, SP_VEL, V_ALTITUDE, V_CLIMB_RATE, YAW_RATE)
+
+LEAN_THRUST_FRACTION = 0.8      # AC_ATTITUDE_CONTROL_ANGLE_LIMIT_THROTTLE_MAX
+LEAN_LIMIT_TC_S = 1.0           # AC_ATTITUDE_CONTROL_ANGLE_LIMIT_TC_DEFAULT
+HOVER_LEARN_TILT_RAD = math.radians(5.0)   # hover thrust learnt only this close to level
 
 
 @njit(cache=True)
@@ -183,7 +187,10 @@ def position_xy_nb(st: np.ndarray, g: np.ndarray, sp: np.ndarray, h_mode: int, d
         vn_t *= vmax / sp_xy
         ve_t *= vmax / sp_xy
     st[S_VEL_TGT], st[S_VEL_TGT + 1] = vn_t, ve_t
-    amax = GRAVITY * math.tan(g[G_ANGLE_MAX])
+    # lean limit: ANGLE_MAX, and no more than leaves thrust to hold height (ArduPilot's
+    # AC_PosControl uses MIN(althold lean angle max, angle max))
+    lean_max = min(g[G_ANGLE_MAX], 0.5 * math.pi - st[S_LEAN_MARGIN])
+    amax = GRAVITY * math.tan(lean_max)
     acc = [0.0, 0.0]
     fc = g[G_VELXY_FLTD]
     alpha = 1.0 if fc <= 0.0 else dt / (dt + 1.0 / (2.0 * math.pi * fc))
@@ -215,12 +222,24 @@ def position_xy_nb(st: np.ndarray, g: np.ndarray, sp: np.ndarray, h_mode: int, d
 
 
 @njit(cache=True)
+def _update_lean_limit(st: np.ndarray, level_thrust: float, dt: float) -> None:
+    """ArduPilot's althold lean angle max: the tilt at which the thrust demand, boosted by
+    1/cos(tilt), reaches LEAN_THRUST_FRACTION of full thrust -- acos(demand / 0.8) --
+    low-passed with LEAN_LIMIT_TC_S (AC_AttitudeControl::update_althold_lean_angle_max).
+    Stored as its margin to 90 deg in S_LEAN_MARGIN."""
+    c = max(0.0, min(1.0, level_thrust / LEAN_THRUST_FRACTION))
+    margin = 0.5 * math.pi - math.acos(c)
+    st[S_LEAN_MARGIN] += dt / (dt + LEAN_LIMIT_TC_S) * (margin - st[S_LEAN_MARGIN])
+
+
+@njit(cache=True)
 def position_z_nb(st: np.ndarray, g: np.ndarray, sp: np.ndarray, v_mode: int, dt: float) -> None:
     """Vertical control -> collective thrust S_THRUST (fraction of full thrust)."""
     roll, pitch, _ = euler_of_nb(st)
     tilt = max(math.cos(roll) * math.cos(pitch), 0.5)
     if v_mode != V_ALTITUDE and v_mode != V_CLIMB_RATE:
         st[S_THRUST] = sp[SP_THROTTLE]
+        _update_lean_limit(st, sp[SP_THROTTLE], dt)
         return
     vd_t = sp[SP_VEL + 2]
     acc_lim = g[G_ACCZ_MAX]
@@ -243,13 +262,20 @@ def position_z_nb(st: np.ndarray, g: np.ndarray, sp: np.ndarray, v_mode: int, dt
     imax = g[G_VELZ_IMAX]
     integ = max(-imax, min(imax, integ))
     st[S_VEL_I + 2] = integ
-    acc_d = g[G_VELZ_P] * err + integ
-    acc_d = max(-acc_lim, min(acc_lim, acc_d))
+    # the acceleration limit bounds the P demand (the kinematic target, ArduPilot's
+    # PILOT_ACCEL_Z); the integrator is the thrust model's error -- a wrong hover estimate,
+    # the airframe's drag at speed -- and adds on top, as ArduPilot's accel-loop I term does
+    acc_d = max(-acc_lim, min(acc_lim, g[G_VELZ_P] * err)) + integ
     st[S_ACC_TGT + 2] = acc_d
     hover = st[S_HOVER_THR]
-    st[S_THRUST] = max(0.0, min(1.0, hover * (GRAVITY - acc_d) / GRAVITY / tilt))
-    # learn the hover thrust while holding height (ArduPilot MOT_HOVER_LEARN, 2 s filter)
-    if g[G_HOVER_LEARN] > 0.0 and abs(st[S_VEL + 2]) < 0.5 and abs(acc_d) < 0.5:
+    level = hover * (GRAVITY - acc_d) / GRAVITY         # the thrust demand before tilt boost
+    st[S_THRUST] = max(0.0, min(1.0, level / tilt))
+    _update_lean_limit(st, level, dt)
+    # learn the hover thrust while holding height level (ArduPilot's MOT_HOVER_LEARN in
+    # Copter::update_throttle_hover: climb rate under 0.5 m/s and roll, pitch within 5 deg
+    # -- in fast forward flight the airframe's drag carries part of the weight); 2 s filter
+    if g[G_HOVER_LEARN] > 0.0 and abs(st[S_VEL + 2]) < 0.5 and abs(acc_d) < 0.5 and \
+            abs(roll) < HOVER_LEARN_TILT_RAD and abs(pitch) < HOVER_LEARN_TILT_RAD:
         target = st[S_THRUST] * tilt
         st[S_HOVER_THR] += (target - hover) * dt / 2.0
         st[S_HOVER_THR] = max(0.1, min(0.8, st[S_HOVER_THR]))

@@ -31,7 +31,8 @@ _ST, N_ST = _slots(
     # controller
     "RATE_I:3 RATE_DF:3 RATE_EPREV:3 SH_EUL:3 SH_RATE:3 RATE_TGT:3 TORQUE:3 VEL_I:3 "
     "POS_TGT:3 VEL_TGT:3 ACC_TGT:3 THRUST HOVER_THR LIM_RP LIM_YAW LIM_THR_HI LIM_THR_LO "
-    "EUL_TGT:3 VOLT_F MOTOR:12 THR_OUT YAW_TGT LANDED_T VEL_EPREV:2 VEL_DF:2 MOT_LOST MOT_LOST_T MOTOR_F:12")
+    "EUL_TGT:3 VOLT_F MOTOR:12 THR_OUT YAW_TGT LANDED_T VEL_EPREV:2 VEL_DF:2 MOT_LOST MOT_LOST_T MOTOR_F:12 "
+    "LEAN_MARGIN")
 S_Q, S_BG, S_POS, S_VEL, S_BA, S_COV = (_ST[k] for k in ("Q", "BG", "POS", "VEL", "BA", "COV"))
 S_ACCN, S_GYROF, S_TILT_ERR, S_YAW_INNOV = (_ST[k] for k in ("ACCN", "GYROF", "TILT_ERR", "YAW_INNOV"))
 S_INIT, S_ALIGN_T, S_GPS_AGE, S_GPS_INNOV = (_ST[k] for k in ("INIT", "ALIGN_T", "GPS_AGE", "GPS_INNOV"))
@@ -46,6 +47,8 @@ S_EUL_TGT, S_VOLT_F, S_MOTOR, S_THR_OUT = _ST["EUL_TGT"], _ST["VOLT_F"], _ST["MO
 S_YAW_TGT, S_LANDED_T = _ST["YAW_TGT"], _ST["LANDED_T"]
 S_VEL_EPREV, S_VEL_DF = _ST["VEL_EPREV"], _ST["VEL_DF"]
 S_MOT_LOST, S_MOT_LOST_T, S_MOTOR_F = _ST["MOT_LOST"], _ST["MOT_LOST_T"], _ST["MOTOR_F"]
+# pi/2 minus the lean angle that still leaves thrust to hold height (0 = no limit yet)
+S_LEAN_MARGIN = _ST["LEAN_MARGIN"]
 MAX_MOTORS = 12
 
 # setpoints ---------------------------------------------------------------

@@ -44,6 +44,7 @@ class Leg:
         self.s_m = 0.0
         self.v_m_s = min(self.start_speed_m_s, self.max_speed_m_s)
         self.a_m_s2 = 0.0
+        self.pace = 1.0          # time scaling of the target's progress (mode's track_scaler)
 
     @property
     def max_speed_m_s(self) -> float:
@@ -130,6 +131,7 @@ class Arc:
     def __post_init__(self) -> None:
         self.length_m = self.radius_m * self.sweep_rad
         self.s_m = 0.0
+        self.pace = 1.0
         self.end_speed_m_s = self.speed_m_s
         self.v_m_s = self.speed_m_s
 

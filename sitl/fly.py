@@ -311,7 +311,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
     else:
         print(f"{report.vehicle}: {report.exit.value} after {report.sim_time_s:.1f} s simulated "
               f"({report.flight_time_s:.1f} s armed); max tilt {report.max_tilt_deg:.1f} deg; "
-              f"landing error {report.landing_error_m if report.landing_error_m is None else round(report.landing_error_m, 2)} m")
+              f"landing error {'-' if report.landing_error_m is None else f'{report.landing_error_m:.2f} m'}")
         for r in report.items:
             closest = "-" if not math.isfinite(r.closest_m) else f"{r.closest_m:.2f} m"
             print(f"  {r.seq:3d} {r.name:<18} reached={'yes' if r.reached else 'no ':<3} "

@@ -146,7 +146,7 @@ class Auto(FlightMode):
         self.nav_limits(self._speed())
         if self.arc is not None and self.leg.done:
             # the rounded corner: fly the arc, then the waypoint is passed
-            self.arc.step(dt)
+            self.arc.step(dt * self.track_scaler(self.arc, dt))
             pos, vel, acc = self.arc.target()
             self.t.position(pos, vel, acc)
             if self.params["WP_YAW_BEHAVIOR"] == 1:

@@ -19,6 +19,8 @@ if TYPE_CHECKING:
     from autopilot.autopilot import Autopilot
 
 STICK_DEADZONE = 0.1
+TRACK_MIN_SPEED_M_S = 0.5  # below this target speed the track scaler leaves the target alone
+TRACK_JERK_M_S3 = 2.0      # the legs' jerk limit (navigation.Leg), for the track scaler's time constant
 STOP_ACCEL_M_S2 = 2.5
 
 
@@ -122,9 +124,35 @@ class FlightMode:
                    ap.param_m("WPNAV_SPEED_UP"), ap.param_m("WPNAV_SPEED_DN"),
                    ap.param_m("WPNAV_ACCEL"), end_speed, start_speed)
 
+    def track_scaler(self, segment, dt: float) -> float:
+        """How fast the target may move along ``segment`` (a Leg or an Arc), 0..1, as
+        ArduPilot AC_WPNav's ``track_scaler_dt``: ``0.05 + (v_track - Kp e_track) / v_target``
+        -- the vehicle's speed along the target's direction, less the position P term of
+        how far the target is ahead, over the target's speed -- smoothed with the time
+        constant accel / jerk.  A vehicle that falls behind (a headwind beyond its speed, a
+        failed motor) is waited for instead of left behind while the target runs on to the
+        waypoint.  It slows the target's time only; the velocity feed-forward stays.
+        Horizontal, and only while the target moves faster than ``TRACK_MIN_SPEED_M_S``: a
+        slow target cannot run away, and the ratio would amplify small errors at the ends
+        of the legs (and on vertical legs, whose climb the altitude loop tracks)."""
+        pos, vel, _ = segment.target()
+        speed = math.hypot(vel[0], vel[1])
+        raw = 1.0
+        if speed > TRACK_MIN_SPEED_M_S:
+            ap = self.ap
+            dn, de = vel[0] / speed, vel[1] / speed
+            p, v = ap.position_ned, ap.velocity_ned
+            error = (pos[0] - p[0]) * dn + (pos[1] - p[1]) * de
+            along = v[0] * dn + v[1] * de
+            raw = min(1.0, max(0.0, 0.05 + (along - self.params["PSC_POSXY_P"] * error) / speed))
+        tc = self.ap.param_m("WPNAV_ACCEL") / TRACK_JERK_M_S3
+        segment.pace += (raw - segment.pace) * min(1.0, dt / tc)
+        return segment.pace
+
     def fly_leg(self, leg: Leg, dt: float, face_along: bool = True) -> None:
-        """Advance a leg's target and hand it to the position controller."""
-        leg.step(dt)
+        """Advance a leg's target (at the pace the vehicle keeps, :meth:`track_scaler`)
+        and hand it to the position controller."""
+        leg.step(dt * self.track_scaler(leg, dt))
         pos, vel, acc = leg.target()
         if leg.done and leg.end_speed_m_s == 0.0:
             vel = np.zeros(3)

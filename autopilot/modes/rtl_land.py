@@ -1,6 +1,8 @@
 """LAND and RTL (climb to RTL_ALT, return, loiter RTL_LOIT_TIME, descend and land)."""
 from __future__ import annotations
 
+import math
+
 from enum import Enum
 
 import numpy as np
@@ -78,6 +80,11 @@ class RTL(FlightMode):
             self.leg = self.make_leg(start, np.array([home[0], home[1], self._alt_d]), self._speed())
             self.stage = Stage.RETURN
         elif self.stage == Stage.RETURN:
+            # home is a stop, not a pass-through point: reached once the vehicle (not only
+            # its target) is within WPNAV_RADIUS of it, as AC_WPNav's reached_wp_destination
+            here = ap.position_ned
+            if math.hypot(here[0] - home[0], here[1] - home[1]) > ap.param_m("WPNAV_RADIUS"):
+                return
             self.stage = Stage.LOITER
             self._loiter_start = ap.time_s
         elif self.stage == Stage.LOITER:

@@ -1,0 +1,140 @@
+"""What keeps navigation honest near the vehicle's limits (ArduPilot's behaviour):
+
+* the waypoint target waits for a vehicle that falls behind (AC_WPNav's track scaler), so
+  in a headwind waypoints are reached by the vehicle, not only by its target;
+* the lean angle is limited to what leaves thrust to hold height (althold lean angle max);
+* the hover thrust is learnt only in a level hover;
+* the climb-rate integrator (the thrust model's error) acts beyond the acceleration limit.
+"""
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from autopilot.control import (HOVER_LEARN_TILT_RAD, LEAN_LIMIT_TC_S, LEAN_THRUST_FRACTION,
+                               _update_lean_limit, position_xy_nb, position_z_nb)
+from autopilot.estimator import GRAVITY
+from autopilot.layout import (G_ACCZ_MAX, G_ANGLE_MAX, G_HOVER_LEARN, G_POSXY_P, G_POSZ_P,
+                              G_VELXY_P, G_VELZ_I, G_VELZ_IMAX, G_VELZ_P, H_VELOCITY, N_G, N_SP,
+                              N_ST, S_ACC_TGT, S_HOVER_THR, S_LEAN_MARGIN, S_POS, S_Q, S_VEL_I,
+                              SP_SPEED_XY, SP_VEL, V_CLIMB_RATE)
+from autopilot.modes.base import TRACK_JERK_M_S3, FlightMode
+from autopilot.navigation import Leg
+from sitl.fly import fly
+from sitl.missionfile import load_mission
+from sitl.simulation import SimConfig
+from vehicles import WindSpec
+
+from tests.autopilot.test_mission import SQUARE
+
+KP = 1.0
+ACCEL_CM = 250.0
+
+
+def _mode(pos, vel):
+    """A FlightMode's view of a vehicle at ``pos`` moving at ``vel`` (NED)."""
+    params = {"PSC_POSXY_P": KP, "WPNAV_ACCEL": ACCEL_CM}
+    ap = SimpleNamespace(position_ned=np.asarray(pos, float), velocity_ned=np.asarray(vel, float),
+                         param_m=lambda name: params[name] * 0.01)
+    return SimpleNamespace(ap=ap, params=params)
+
+
+def _leg_at(s_m: float, v_m_s: float) -> Leg:
+    leg = Leg(np.zeros(3), np.array([100.0, 0.0, 0.0]), 10.0, 2.5, 1.5, 2.5)
+    leg.s_m, leg.v_m_s = s_m, v_m_s
+    return leg
+
+
+def test_track_scaler_keeps_pace_waits_and_ignores_a_slow_target():
+    dt = 0.02
+    tc = ACCEL_CM * 0.01 / TRACK_JERK_M_S3
+    # on the target at its speed: full pace
+    leg = _leg_at(20.0, 5.0)
+    assert FlightMode.track_scaler(_mode([20.0, 0, 0], [5.0, 0, 0]), leg, dt) == 1.0
+    # 10 m behind and not moving: the raw scaler is 0 and the pace decays with accel/jerk
+    leg = _leg_at(20.0, 5.0)
+    pace = FlightMode.track_scaler(_mode([10.0, 0, 0], [0.0, 0, 0]), leg, dt)
+    assert pace == pytest.approx(1.0 - dt / tc)
+    for _ in range(int(5 * tc / dt)):
+        pace = FlightMode.track_scaler(_mode([10.0, 0, 0], [0.0, 0, 0]), leg, dt)
+    assert pace < 0.01
+    # half the target's speed, on it: 0.05 + 0.5
+    leg = _leg_at(20.0, 4.0)
+    for _ in range(int(10 * tc / dt)):
+        pace = FlightMode.track_scaler(_mode([20.0, 0, 0], [2.0, 0, 0]), leg, dt)
+    assert pace == pytest.approx(0.55, abs=1e-3)
+    # a target slower than 0.5 m/s (ends of legs, vertical legs) is left alone
+    leg = _leg_at(20.0, 0.3)
+    leg.pace = 0.5
+    for _ in range(int(10 * tc / dt)):
+        pace = FlightMode.track_scaler(_mode([10.0, 0, 0], [0.0, 0, 0]), leg, dt)
+    assert pace == pytest.approx(1.0, abs=1e-3)
+
+
+def test_headwind_beyond_cruise_speed_waypoints_are_reached_by_the_vehicle():
+    """15 m/s wind from the east against WPNAV_SPEED 10 m/s: the eastbound legs crawl,
+    and the vehicle itself comes by every waypoint.  With the target running ahead at its
+    own pace the vehicle cut the upwind corner 24 m wide and "reached" it.  A pass-through
+    corner is rounded to within radius/2 of the waypoint by design; the rest is the
+    cross-track error in a wind beyond the cruise speed (2.3 m at seed 11, 1.9 m at seed
+    0), so the bound is 1.5 radii; the stop at the last waypoint is within the radius."""
+    report = fly(load_mission(SQUARE), SimConfig(vehicle="quad-x", seed=11, wind=WindSpec(15.0, 90.0)))
+    waypoints = [i for i in report.items if i.target_ned is not None]
+    assert len(waypoints) == 4
+    for item in waypoints:
+        assert item.reached and item.closest_m <= 1.5 * item.radius_m, item
+    assert waypoints[-1].closest_m <= waypoints[-1].radius_m
+    assert report.max_tilt_deg > 25.0            # it really had to fight the wind
+
+
+def _z_state(roll_deg: float = 0.0):
+    st, g, sp = np.zeros(N_ST), np.zeros(N_G), np.zeros(N_SP)
+    r = math.radians(roll_deg)
+    st[S_Q:S_Q + 4] = [math.cos(r / 2), math.sin(r / 2), 0.0, 0.0]
+    g[G_VELZ_P], g[G_VELZ_I], g[G_VELZ_IMAX], g[G_ACCZ_MAX], g[G_POSZ_P] = 5.0, 2.0, 5.0, 5.0, 1.0
+    g[G_HOVER_LEARN] = 1.0
+    st[S_HOVER_THR] = 0.3
+    return st, g, sp
+
+
+@pytest.mark.parametrize("roll_deg, learns", [(0.0, True), (3.0, True), (20.0, False)])
+def test_hover_thrust_is_learnt_only_in_a_level_hover(roll_deg, learns):
+    st, g, sp = _z_state(roll_deg)
+    st[S_VEL_I + 2] = -0.3                    # the integrator carries 0.3 m/s^2 of model error
+    for _ in range(400):
+        position_z_nb(st, g, sp, V_CLIMB_RATE, 0.0025)
+    assert (st[S_HOVER_THR] > 0.3 + 1e-3) == learns
+    assert math.radians(roll_deg) < HOVER_LEARN_TILT_RAD or not learns
+
+
+def test_climb_rate_integrator_acts_beyond_the_acceleration_limit():
+    """A sinking vehicle whose thrust model is 5 m/s^2 short: P saturates at PILOT_ACCEL_Z,
+    the integrator adds its share on top (the demand reaches 10 m/s^2, not 5)."""
+    st, g, sp = _z_state()
+    g[G_HOVER_LEARN] = 0.0
+    sp[SP_VEL + 2] = -2.5                     # climb at 2.5 m/s
+    st[S_VEL_I + 2] = -5.0
+    st[S_POS + 2 + 3] = 1.0                    # sinking at 1 m/s (S_VEL = S_POS + 3)
+    position_z_nb(st, g, sp, V_CLIMB_RATE, 0.0025)
+    assert st[S_ACC_TGT + 2] == pytest.approx(-g[G_ACCZ_MAX] + st[S_VEL_I + 2])
+    assert st[S_ACC_TGT + 2] < -9.9
+
+
+@pytest.mark.parametrize("level_thrust", [0.3, 0.5, 0.75])
+def test_lean_limit_leaves_thrust_to_hold_height(level_thrust):
+    st = np.zeros(N_ST)
+    dt = 0.0025
+    for _ in range(int(10 * LEAN_LIMIT_TC_S / dt)):
+        _update_lean_limit(st, level_thrust, dt)
+    lean = 0.5 * math.pi - st[S_LEAN_MARGIN]
+    assert lean == pytest.approx(math.acos(level_thrust / LEAN_THRUST_FRACTION), abs=1e-4)
+    # the horizontal controller's acceleration respects min(ANGLE_MAX, that lean)
+    g, sp = np.zeros(N_G), np.zeros(N_SP)
+    st[S_Q] = 1.0
+    g[G_ANGLE_MAX], g[G_VELXY_P], g[G_POSXY_P] = math.radians(30.0), 50.0, 1.0
+    sp[SP_VEL] = 20.0                          # a huge velocity error: saturate
+    sp[SP_SPEED_XY] = 30.0
+    position_xy_nb(st, g, sp, H_VELOCITY, dt)
+    a = math.hypot(st[S_ACC_TGT], st[S_ACC_TGT + 1])
+    assert a == pytest.approx(GRAVITY * math.tan(min(math.radians(30.0), lean)), rel=1e-9)
