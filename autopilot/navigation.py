@@ -114,6 +114,13 @@ class Leg:
         d = self.direction
         return self.origin + d * self.s_m, d * self.v_m_s, d * self.a_m_s2
 
+    def target_ne(self) -> tuple[float, float, float, float]:
+        """(north, east, v_north, v_east) of the target: the horizontal part of
+        :meth:`target` as floats (for the 50 Hz track scaler)."""
+        d, o = self.direction, self.origin
+        return (float(o[0] + d[0] * self.s_m), float(o[1] + d[1] * self.s_m),
+                float(d[0] * self.v_m_s), float(d[1] * self.v_m_s))
+
 
 @dataclass
 class Arc:
@@ -141,6 +148,10 @@ class Arc:
 
     def step(self, dt: float) -> None:
         self.s_m = min(self.length_m, self.s_m + self.speed_m_s * dt)
+
+    def target_ne(self) -> tuple[float, float, float, float]:
+        pos, vel, _ = self.target()
+        return float(pos[0]), float(pos[1]), float(vel[0]), float(vel[1])
 
     def target(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         phi = self.s_m / self.radius_m

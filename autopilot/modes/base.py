@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from autopilot.layout import S_POS, S_VEL
 from autopilot.navigation import Leg
 
 if TYPE_CHECKING:
@@ -135,17 +136,16 @@ class FlightMode:
         Horizontal, and only while the target moves faster than ``TRACK_MIN_SPEED_M_S``: a
         slow target cannot run away, and the ratio would amplify small errors at the ends
         of the legs (and on vertical legs, whose climb the altitude loop tracks)."""
-        pos, vel, _ = segment.target()
-        speed = math.hypot(vel[0], vel[1])
+        pn, pe, vn, ve = segment.target_ne()
+        speed = math.hypot(vn, ve)
         raw = 1.0
         if speed > TRACK_MIN_SPEED_M_S:
-            ap = self.ap
-            dn, de = vel[0] / speed, vel[1] / speed
-            p, v = ap.position_ned, ap.velocity_ned
-            error = (pos[0] - p[0]) * dn + (pos[1] - p[1]) * de
-            along = v[0] * dn + v[1] * de
+            st = self.ap.st                       # the estimate (float reads: 50 Hz path)
+            dn, de = vn / speed, ve / speed
+            error = (pn - st[S_POS]) * dn + (pe - st[S_POS + 1]) * de
+            along = st[S_VEL] * dn + st[S_VEL + 1] * de
             raw = min(1.0, max(0.0, 0.05 + (along - self.params["PSC_POSXY_P"] * error) / speed))
-        tc = self.ap.param_m("WPNAV_ACCEL") / TRACK_JERK_M_S3
+        tc = self.params["WPNAV_ACCEL"] * 0.01 / TRACK_JERK_M_S3
         segment.pace += (raw - segment.pace) * min(1.0, dt / tc)
         return segment.pace
 

@@ -17,7 +17,7 @@ from autopilot.control import (HOVER_LEARN_TILT_RAD, LEAN_LIMIT_TC_S, LEAN_THRUS
 from autopilot.estimator import GRAVITY
 from autopilot.layout import (G_ACCZ_MAX, G_ANGLE_MAX, G_HOVER_LEARN, G_POSXY_P, G_POSZ_P,
                               G_VELXY_P, G_VELZ_I, G_VELZ_IMAX, G_VELZ_P, H_VELOCITY, N_G, N_SP,
-                              N_ST, S_ACC_TGT, S_HOVER_THR, S_LEAN_MARGIN, S_POS, S_Q, S_VEL_I,
+                              N_ST, S_ACC_TGT, S_HOVER_THR, S_LEAN_MARGIN, S_POS, S_Q, S_VEL, S_VEL_I,
                               SP_SPEED_XY, SP_VEL, V_CLIMB_RATE)
 from autopilot.modes.base import TRACK_JERK_M_S3, FlightMode
 from autopilot.navigation import Leg
@@ -35,9 +35,9 @@ ACCEL_CM = 250.0
 def _mode(pos, vel):
     """A FlightMode's view of a vehicle at ``pos`` moving at ``vel`` (NED)."""
     params = {"PSC_POSXY_P": KP, "WPNAV_ACCEL": ACCEL_CM}
-    ap = SimpleNamespace(position_ned=np.asarray(pos, float), velocity_ned=np.asarray(vel, float),
-                         param_m=lambda name: params[name] * 0.01)
-    return SimpleNamespace(ap=ap, params=params)
+    st = np.zeros(N_ST)
+    st[S_POS:S_POS + 3], st[S_VEL:S_VEL + 3] = pos, vel
+    return SimpleNamespace(ap=SimpleNamespace(st=st), params=params)
 
 
 def _leg_at(s_m: float, v_m_s: float) -> Leg:
@@ -115,7 +115,7 @@ def test_climb_rate_integrator_acts_beyond_the_acceleration_limit():
     g[G_HOVER_LEARN] = 0.0
     sp[SP_VEL + 2] = -2.5                     # climb at 2.5 m/s
     st[S_VEL_I + 2] = -5.0
-    st[S_POS + 2 + 3] = 1.0                    # sinking at 1 m/s (S_VEL = S_POS + 3)
+    st[S_VEL + 2] = 1.0                       # sinking at 1 m/s
     position_z_nb(st, g, sp, V_CLIMB_RATE, 0.0025)
     assert st[S_ACC_TGT + 2] == pytest.approx(-g[G_ACCZ_MAX] + st[S_VEL_I + 2])
     assert st[S_ACC_TGT + 2] < -9.9
