@@ -262,7 +262,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--fail-motor", default=None, metavar="I@T", help="fail motor I (1-based) T s after arming")
     p.add_argument("--timeout", type=argtypes.positive_seconds, default=900.0, metavar="S", help="simulated-time limit")
     p.add_argument("--json", action="store_true")
-    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="set an autopilot parameter")
+    p.add_argument("--param", action="append", type=argtypes.name_value, default=[], metavar="NAME=VALUE", help="set an autopilot parameter")
     log = p.add_mutually_exclusive_group()
     log.add_argument("--log", default=None, metavar="PATH",
                      help="flight recording (MCAP); default flights/<UTC time>-<vehicle>.mcap")
@@ -291,13 +291,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
         w20 = turbulence_level(args.turbulence)
     except ValueError as exc:
         raise SkyloopError(str(exc)) from None
-    params = {}
-    for kv in args.param:
-        name, _, value = kv.partition("=")
-        try:
-            params[name] = float(value)
-        except ValueError:
-            raise SkyloopError(f"--param: expected NAME=VALUE, got {kv!r}") from None
+    params = dict(args.param)
     config = SimConfig(vehicle=args.vehicle, seed=args.seed,
                        wind=WindSpec(speed, direction, turbulence_w20_m_s=w20), params=params)
     fail = _parse_fail(args.fail_motor) if args.fail_motor else None

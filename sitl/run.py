@@ -39,7 +39,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"do not send to 127.0.0.1:{GCS_PORT} and :{API_PORT}")
     p.add_argument("--wind", default=None, metavar="SPEED,DIR_DEG", help="steady wind, m/s from degrees")
     p.add_argument("--turbulence", default="none", metavar="LEVEL", help="none|light|moderate|severe or W20 m/s")
-    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="set a parameter at start")
+    p.add_argument("--param", action="append", type=argtypes.name_value, default=[], metavar="NAME=VALUE", help="set a parameter at start")
     p.add_argument("--wipe", action="store_true", help="forget the parameters saved by earlier runs")
     log = p.add_mutually_exclusive_group()
     log.add_argument("--log", default=None, metavar="PATH",
@@ -64,13 +64,7 @@ def config_from_args(args: argparse.Namespace) -> ServerConfig:
             speed, direction = (float(v) for v in args.wind.split(","))
         except ValueError:
             raise SkyloopError(f"--wind: expected SPEED,DIR_DEG, got {args.wind!r}") from None
-    params = {}
-    for kv in args.param:
-        name, _, value = kv.partition("=")
-        try:
-            params[name.strip()] = float(value)
-        except ValueError:
-            raise SkyloopError(f"--param: expected NAME=VALUE, got {kv!r}") from None
+    params = dict(args.param)
     if not 0 <= args.instance <= 200:
         raise SkyloopError(f"--instance: expected 0-200, got {args.instance}")
     return ServerConfig(vehicle=args.vehicle, seed=args.seed, home=home,

@@ -19,6 +19,7 @@ import sys
 import numpy as np
 
 from autopilot import Mode
+from sitl import argtypes
 from sitl.simulation import Simulation
 
 ALT_M = 10.0
@@ -68,16 +69,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seeds", type=int, default=60)
     p.add_argument("--seconds", type=float, default=20.0)
     p.add_argument("--limit", type=float, default=0.2, help="distance counted as held, m")
-    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE")
+    p.add_argument("--param", action="append", type=argtypes.name_value, default=[], metavar="NAME=VALUE")
     p.add_argument("--json", action="store_true")
     args = p.parse_args(argv)
-    params = {}
-    for kv in args.param:
-        name, _, value = kv.partition("=")
-        try:
-            params[name] = float(value)
-        except ValueError:
-            p.error(f"--param: expected NAME=VALUE, got {kv!r}")
+    params = dict(args.param)
     if args.seeds < 1 or not args.seconds > 0:
         p.error("--seeds and --seconds must be positive")
     rows = [hold_once(args.vehicle, s, args.seconds, params) for s in range(args.seeds)]

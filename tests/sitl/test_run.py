@@ -177,6 +177,8 @@ def test_sitl_timeout_is_a_timeout_error():
     (["run", "--duration", "-1"], "argument --duration: expected a positive number of seconds"),
     (["run", "--duration", "nan"], "argument --duration: expected a positive number of seconds"),
     (["run", "--speedup", "0"], "argument --speedup: speed-up must be positive"),
+    (["run", "--param", "RTL_ALT=abc"], "argument --param: expected NAME=VALUE, got 'RTL_ALT=abc'"),
+    (["run", "--param", "FOO=1", "--no-log"], "unknown parameter 'FOO'"),
     (["fly", "--mission", str(ROOT / "missions" / "square.waypoints"), "--fail-motor", "9@5",
       "--no-log"], "--fail-motor: motor 9 does not exist; quad-x has motors 1-4"),
     (["fly", "--mission", str(ROOT / "missions" / "square.waypoints"), "--timeout", "0"],
