@@ -150,8 +150,13 @@ class Arc:
         self.s_m = min(self.length_m, self.s_m + self.speed_m_s * dt)
 
     def target_ne(self) -> tuple[float, float, float, float]:
-        pos, vel, _ = self.target()
-        return float(pos[0]), float(pos[1]), float(vel[0]), float(vel[1])
+        """(north, east, v_north, v_east) of the target, floats (the 50 Hz track scaler)."""
+        phi = self.s_m / self.radius_m
+        c, sn = math.cos(phi), math.sin(phi)
+        n, d, r, v = self.normal, self.d1, self.radius_m, self.speed_m_s
+        return (float(self.center[0] + r * (d[0] * sn - n[0] * c)),
+                float(self.center[1] + r * (d[1] * sn - n[1] * c)),
+                float(v * (n[0] * sn + d[0] * c)), float(v * (n[1] * sn + d[1] * c)))
 
     def target(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         phi = self.s_m / self.radius_m

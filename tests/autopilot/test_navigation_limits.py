@@ -138,3 +138,15 @@ def test_lean_limit_leaves_thrust_to_hold_height(level_thrust):
     position_xy_nb(st, g, sp, H_VELOCITY, dt)
     a = math.hypot(st[S_ACC_TGT], st[S_ACC_TGT + 1])
     assert a == pytest.approx(GRAVITY * math.tan(min(math.radians(30.0), lean)), rel=1e-9)
+
+
+def test_target_ne_is_the_horizontal_part_of_target():
+    from autopilot.navigation import corner
+    _, arc = corner(np.zeros(3), np.array([20.0, 0.0, -10.0]), np.array([20.0, 20.0, -10.0]),
+                    5.0, 2.5, 2.0)
+    leg = _leg_at(37.0, 4.0)
+    for seg in (arc, leg):
+        for frac in (0.0, 0.3, 0.7, 1.0):
+            seg.s_m = frac * seg.length_m
+            pos, vel, _ = seg.target()
+            assert np.allclose(seg.target_ne(), (pos[0], pos[1], vel[0], vel[1]), rtol=0, atol=1e-12)
