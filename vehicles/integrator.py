@@ -16,7 +16,7 @@ import numpy as np
 from numba import njit
 
 from vehicles.ground import ground_contact_nb
-from vehicles.layout import (AUX_FX, AUX_FY, AUX_FZ, AUX_ON_GROUND, AUX_SUM_FX, AUX_SUM_FY, AUX_SUM_FZ,
+from vehicles.layout import (AUX_FX, AUX_FY, AUX_FZ, AUX_SUM_FX, AUX_SUM_FY, AUX_SUM_FZ,
                              AUX_SUM_GX, AUX_SUM_GY, AUX_SUM_GZ, AUX_SUM_T, AUX_TIME_S, X_QW)
 from vehicles.rotation import quat_normalize_nb
 
@@ -57,27 +57,12 @@ def post_step_nb(x: np.ndarray, aux: np.ndarray, p: np.ndarray, x0: np.ndarray,
     """Constraints and outputs after one integration step of ``dt`` seconds.
 
     ``x0``: the state before the step; ``vn0, ve0, vd0``: its NED velocity.
-    Renormalises the quaternion, applies ground contact (the rotation it imposes goes into
-    the gyro integrals, so the IMU reports it), then writes the specific force (mean
-    kinematic acceleration over the step minus gravity, body axes) for the IMU.
+    Renormalises the quaternion, applies ground contact, then writes the specific force
+    (mean kinematic acceleration over the step minus gravity, body axes) for the IMU.
     """
     quat_normalize_nb(x, X_QW)
     yaw0 = math.atan2(2.0 * (x0[6] * x0[9] + x0[7] * x0[8]), 1.0 - 2.0 * (x0[8] ** 2 + x0[9] ** 2))
     ground_contact_nb(x, aux, p, x0[0], x0[1], yaw0)
-    if aux[AUX_ON_GROUND] != 0.0:
-        # on the ground the step's rotation is the constraint's as much as the dynamics':
-        # the gyros feel the whole of it, the body-axes delta angle of q0^-1 (x) q1 (in the
-        # air the end-of-step rates below integrate it)
-        aw, ax, ay, az = x0[6], x0[7], x0[8], x0[9]
-        bw, bx, by, bz = x[6], x[7], x[8], x[9]
-        dw = aw * bw + ax * bx + ay * by + az * bz
-        dx = aw * bx - ax * bw - ay * bz + az * by
-        dy = aw * by + ax * bz - ay * bw - az * bx
-        dz = aw * bz - ax * by + ay * bx - az * bw
-        sgn = 2.0 if dw >= 0.0 else -2.0
-        aux[AUX_SUM_GX] += sgn * dx
-        aux[AUX_SUM_GY] += sgn * dy
-        aux[AUX_SUM_GZ] += sgn * dz
     vn1, ve1, vd1 = velocity_ned_nb(x)
     an = (vn1 - vn0) / dt
     ae = (ve1 - ve0) / dt
