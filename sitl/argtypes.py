@@ -19,37 +19,31 @@ def speedup(text: str) -> float:
     return value
 
 
+def _checked(text: str, convert, ok, expected: str):
+    """``convert(text)`` if it converts and passes ``ok``, else argparse's error."""
+    try:
+        value = convert(text)
+    except ValueError:
+        value = None
+    if value is None or not ok(value):
+        raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}")
+    return value
+
+
 def seed(text: str) -> int:
     """A non-negative integer seed (numpy's SeedSequence refuses negative ones)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}")
-    return value
+    return _checked(text, int, lambda v: v >= 0, "a whole number >= 0")
 
 
 def port(text: str) -> int:
     """A TCP/UDP port 0-65535 (0: the link is disabled)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a port number 0-65535, got {text!r}") from None
-    if not 0 <= value <= 65535:
-        raise argparse.ArgumentTypeError(f"expected a port number 0-65535, got {text!r}")
-    return value
+    return _checked(text, int, lambda v: 0 <= v <= 65535, "a port number 0-65535")
 
 
 def positive_seconds(text: str) -> float:
     """A positive, finite duration in seconds."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected seconds, got {text!r}") from None
-    if not (value > 0 and math.isfinite(value)):
-        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
-    return value
+    return _checked(text, float, lambda v: v > 0 and math.isfinite(v),
+                    "a positive number of seconds")
 
 
 def name_value(text: str) -> tuple[str, float]:
