@@ -27,7 +27,7 @@ from autopilot.layout import (G, G_TRUTH, M_BARO_ALT, M_BATT_V, M_DECL, M_DT, M_
                               M_GPS_LAG, M_GPS_POS, M_GPS_VEL, M_IMU, M_MAG, N_G, N_MS, N_SP,
                               N_ST, NEW_BARO, NEW_GPS, NEW_MAG, S_ALIGN_T, S_GPS_OK, S_HOVER_THR,
                               S_INIT, S_LIM_THR_LO, S_MOTOR, S_POS, S_Q, S_THR_OUT, S_TIME,
-                              S_VEL, SP_SPOOL, SPOOL_GROUND_IDLE, SPOOL_SHUT_DOWN,
+                              S_VEL, SP_LANDING, SP_SPOOL, SPOOL_GROUND_IDLE, SPOOL_SHUT_DOWN,
                               SPOOL_THROTTLE_UNLIMITED)
 from autopilot.location import Location
 from autopilot.mission import Mission, MissionRunner
@@ -205,6 +205,7 @@ class Autopilot:
         self._slow_last_s = self.time_s
         self._update_land_detector()
         self.failsafe.update()
+        self.sp[SP_LANDING] = 0.0                # a lander sets it again while it descends
         if self.armed:
             self.mode_obj.update(dt)
             self._auto_disarm_check()

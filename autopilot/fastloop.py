@@ -14,12 +14,16 @@ from numba import njit
 from autopilot.control import (attitude_control_nb, position_xy_nb, position_z_nb,
                                rate_control_nb)
 from autopilot.estimator import estimator_update_nb, euler_of_nb
-from autopilot.layout import (G_GYRO_FILTER, G_TRUTH, H_POSITION, H_QUATERNION, H_VELOCITY,
-                              M_BATT_V, M_DT, M_IMU, S_BG, S_GYROF, S_RATE_DF, S_RATE_EPREV,
+from autopilot.layout import (G_GYRO_FILTER, G_THR_MIX_MIN, G_TRUTH, H_POSITION, H_QUATERNION,
+                              H_VELOCITY, M_BATT_V, M_DT, M_IMU, S_BG, S_EUL_TGT, S_GYROF,
+                              S_RATE_DF, S_RATE_EPREV,
                               S_RATE_I, S_SH_EUL, S_SH_RATE, S_THRUST, S_TORQUE, S_VEL_I,
                               S_VOLT_F, SP_H_MODE, SP_PITCH, SP_Q, SP_RESET, SP_ROLL, SP_SPOOL,
-                              SP_V_MODE, SP_YAW, SP_YAW_MODE, SP_YAW_RATE, SPOOL_THROTTLE_UNLIMITED)
+                              SP_LANDING, SP_V_MODE, SP_YAW, SP_YAW_MODE, SP_YAW_RATE,
+                              SPOOL_THROTTLE_UNLIMITED)
 from autopilot.mixer import mix_nb
+
+LAND_ANGLE_ERROR_RAD = math.radians(30.0)    # Copter's LAND_CHECK_ANGLE_ERROR_DEG
 
 
 @njit(cache=True)
@@ -71,4 +75,12 @@ def fast_loop_nb(st: np.ndarray, g: np.ndarray, sp: np.ndarray, ms: np.ndarray,
     attitude_control_nb(st, g, roll_t, pitch_t, sp[SP_YAW], sp[SP_YAW_RATE], int(sp[SP_YAW_MODE]),
                         h_mode != H_POSITION and h_mode != H_VELOCITY, dt)
     rate_control_nb(st, g, dt)
-    mix_nb(st, g, mix, st[S_THRUST], st[S_TORQUE], st[S_TORQUE + 1], st[S_TORQUE + 2], spool, dt)
+    # throttle mix (Copter::update_throttle_mix): at its minimum while landing, unless the
+    # attitude is far (> 30 deg) from its target -- attitude first then, as in flight
+    thr_mix = 1.0
+    if sp[SP_LANDING] != 0.0:
+        r_e, p_e, _ = euler_of_nb(st)
+        if max(abs(r_e - st[S_EUL_TGT]), abs(p_e - st[S_EUL_TGT + 1])) < LAND_ANGLE_ERROR_RAD:
+            thr_mix = g[G_THR_MIX_MIN]
+    mix_nb(st, g, mix, st[S_THRUST], st[S_TORQUE], st[S_TORQUE + 1], st[S_TORQUE + 2], spool, dt,
+           thr_mix)

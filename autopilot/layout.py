@@ -54,12 +54,13 @@ MAX_MOTORS = 12
 # setpoints ---------------------------------------------------------------
 _SP, N_SP = _slots(
     "SPOOL H_MODE V_MODE YAW_MODE POS:3 VEL:3 ACC:3 T ROLL PITCH THROTTLE YAW YAW_RATE "
-    "SPEED_XY SPEED_UP SPEED_DN ACCEL_XY RESET Q:4 LAND")
+    "SPEED_XY SPEED_UP SPEED_DN ACCEL_XY RESET Q:4 LAND LANDING")
 SP_SPOOL, SP_H_MODE, SP_V_MODE, SP_YAW_MODE = (_SP[k] for k in ("SPOOL", "H_MODE", "V_MODE", "YAW_MODE"))
 SP_POS, SP_VEL, SP_ACC, SP_T = _SP["POS"], _SP["VEL"], _SP["ACC"], _SP["T"]
 SP_ROLL, SP_PITCH, SP_THROTTLE, SP_YAW, SP_YAW_RATE = (_SP[k] for k in ("ROLL", "PITCH", "THROTTLE", "YAW", "YAW_RATE"))
 SP_SPEED_XY, SP_SPEED_UP, SP_SPEED_DN, SP_ACCEL_XY = (_SP[k] for k in ("SPEED_XY", "SPEED_UP", "SPEED_DN", "ACCEL_XY"))
 SP_RESET, SP_Q, SP_LAND = _SP["RESET"], _SP["Q"], _SP["LAND"]
+SP_LANDING = _SP["LANDING"]     # 1 while a lander descends: the mixer's throttle mix at minimum
 
 # spool states (ArduPilot's AP_Motors spool states, simplified)
 SPOOL_SHUT_DOWN, SPOOL_GROUND_IDLE, SPOOL_THROTTLE_UNLIMITED = 0, 1, 2
@@ -92,7 +93,9 @@ GAIN_NAMES = (
     "SPIN_ARM SPIN_MIN SPIN_MAX THST_EXPO BAT_VOLT_MAX THST_HOVER HOVER_LEARN YAW_HEADROOM "
     # estimator
     "AHRS_KP AHRS_KI AHRS_KMAG KF_ACC_NOISE KF_BIAS_NOISE GPS_POS_NOISE GPS_VEL_NOISE "
-    "BARO_NOISE GPS_GATE TRUTH"
+    "BARO_NOISE GPS_GATE TRUTH "
+    # motors, appended
+    "THR_MIX_MIN"
 ).split()
 G = {name: i for i, name in enumerate(GAIN_NAMES)}
 N_G = len(GAIN_NAMES)

@@ -24,7 +24,8 @@ import numpy as np
 from numba import njit
 
 from autopilot.layout import (G_BAT_VOLT_MAX, G_SPIN_ARM, G_SPIN_MAX, G_SPIN_MIN, G_THST_EXPO,
-                              S_LIM_RP, S_LIM_THR_HI, S_LIM_THR_LO, S_LIM_YAW, S_MOT_LOST, S_MOTOR,
+                              S_HOVER_THR, S_LIM_RP, S_LIM_THR_HI, S_LIM_THR_LO, S_LIM_YAW,
+                              S_MOT_LOST, S_MOTOR,
                               S_MOTOR_F, S_THR_OUT,
                               S_VOLT_F, SPOOL_GROUND_IDLE, SPOOL_SHUT_DOWN)
 
@@ -109,6 +110,21 @@ def _span_nb(mix: np.ndarray, roll: float, pitch: float, yaw: float, rp_scale: f
 
 
 @njit(cache=True)
+def _collective_range_nb(mix: np.ndarray, roll: float, pitch: float, rp_scale: float,
+                         t_lo: float, t_hi: float, lost: int) -> tuple:
+    """(lowest, highest) collective at which every motor (but a lost one) keeps its
+    roll/pitch share inside its thrust range."""
+    lo_thr, hi_thr = 0.0, 1.0
+    for i in range(mix.shape[0]):
+        f = mix[i, 3]
+        if f > 1e-9 and i != lost:
+            rp = rp_scale * (roll * mix[i, 0] + pitch * mix[i, 1])
+            lo_thr = max(lo_thr, (t_lo - rp) / f)
+            hi_thr = min(hi_thr, (t_hi - rp) / f)
+    return lo_thr, hi_thr
+
+
+@njit(cache=True)
 def _detect_lost_motor_nb(st: np.ndarray, n: int, dt: float) -> None:
     """Lost-motor detection as ArduPilot's thrust boost does it
     (AP_MotorsMatrix::check_for_failed_motor): on frames of six or more motors, a motor
@@ -133,10 +149,15 @@ def _detect_lost_motor_nb(st: np.ndarray, n: int, dt: float) -> None:
 
 @njit(cache=True)
 def mix_nb(st: np.ndarray, g: np.ndarray, mix_all: np.ndarray, thrust: float, roll: float,
-           pitch: float, yaw: float, spool: int, dt: float) -> None:
+           pitch: float, yaw: float, spool: int, dt: float, thr_mix: float = 1.0) -> None:
     """Write motor commands (0..1) into st[S_MOTOR:] and the saturation flags.
 
-    ``mix_all`` is :func:`mixer_table`: row 0 normal, row k+1 without motor k."""
+    ``mix_all`` is :func:`mixer_table`: row 0 normal, row k+1 without motor k.
+    ``thr_mix`` is ArduPilot's throttle-vs-attitude mix: 1 lets the collective rise as far
+    as roll and pitch need to fit above spin-min (attitude first); below 1 it may rise only
+    to ``max(T, T (1 - mix) + hover mix)`` and roll/pitch are scaled down beyond that --
+    while landing (MOT_THR_MIX_MIN), so a vehicle on the ground cannot lift itself to
+    correct an attitude error."""
     lost = int(st[S_MOT_LOST]) if st[S_MOT_LOST] >= 0.0 else -1
     mix = mix_all[lost + 1]
     n = mix.shape[0]
@@ -171,13 +192,21 @@ def mix_nb(st: np.ndarray, g: np.ndarray, mix_all: np.ndarray, thrust: float, ro
     st[S_LIM_RP] = 1.0 if rp_scale < 1.0 else 0.0
     # collective: as demanded, moved only as far as roll/pitch need to fit
     thr = max(0.0, min(1.0, thrust))
-    lo_thr, hi_thr = 0.0, 1.0
-    for i in range(n):
-        f = mix[i, 3]
-        if f > 1e-9 and i != lost:
-            rp = rp_scale * (roll * mix[i, 0] + pitch * mix[i, 1])
-            lo_thr = max(lo_thr, (t_lo - rp) / f)
-            hi_thr = min(hi_thr, (t_hi - rp) / f)
+    lo_thr, hi_thr = _collective_range_nb(mix, roll, pitch, rp_scale, t_lo, t_hi, lost)
+    if thr_mix < 1.0 and lo_thr > thr:
+        cap = max(thr, thr * (1.0 - thr_mix) + st[S_HOVER_THR] * thr_mix)
+        if lo_thr > cap:
+            # roll/pitch shrink to fit at the capped collective
+            s_rp = 1.0
+            for i in range(n):
+                f = mix[i, 3]
+                if f > 1e-9 and i != lost:
+                    rp = rp_scale * (roll * mix[i, 0] + pitch * mix[i, 1])
+                    if rp < 0.0 and cap * f + rp < t_lo:
+                        s_rp = min(s_rp, max(0.0, (cap * f - t_lo) / -rp))
+            rp_scale *= s_rp
+            st[S_LIM_RP] = 1.0
+            lo_thr, hi_thr = _collective_range_nb(mix, roll, pitch, rp_scale, t_lo, t_hi, lost)
     st[S_LIM_THR_HI] = 0.0
     st[S_LIM_THR_LO] = 0.0
     if thr > hi_thr:

@@ -94,6 +94,7 @@ PARAMS: tuple[ParamDef, ...] = tuple([
     _p("MOT_THST_EXPO", 1.0, -0.5, 1.0, "", "thrust curve T = (1-e)c + e c^2", gain="THST_EXPO"),
     _p("MOT_BAT_VOLT_MAX", 14.8, 0.0, 100.0, "V", "voltage at which the thrust curve holds (0: no compensation)", gain="BAT_VOLT_MAX"),
     _p("MOT_THST_HOVER", 0.35, 0.1, 0.8, "", "collective thrust fraction at hover (learned)", gain="THST_HOVER"),
+    _p("MOT_THR_MIX_MIN", 0.1, 0.1, 0.25, "", "throttle-vs-attitude priority while landing (ArduPilot's throttle mix min)", gain="THR_MIX_MIN"),
     _p("MOT_HOVER_LEARN", 2, 0, 2, "", "0 off, 1 learn, 2 learn and save", integer=True, gain="HOVER_LEARN"),
     # --- estimator ---
     _p("AHRS_EKF_TYPE", 3, 3, 10, "", "3: skyloop estimator from sensors, 10: SITL truth (debugging)", integer=True),

@@ -6,6 +6,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from autopilot.layout import SP_LANDING
+
 if TYPE_CHECKING:
     from autopilot.modes.base import FlightMode
 
@@ -33,6 +35,7 @@ class Lander:
             mode.t.angles(0.0, 0.0)
         mode.t.climb_rate(rate)
         mode.t.yaw(self.yaw)
+        ap.sp[SP_LANDING] = 1.0 if rate > 0.0 else 0.0     # throttle mix at its minimum
 
     def on_landed(self) -> None:
         self.done = True

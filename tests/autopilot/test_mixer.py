@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from autopilot.layout import (G, G_BAT_VOLT_MAX, G_SPIN_ARM, G_SPIN_MAX, G_SPIN_MIN, G_THST_EXPO,
-                              N_G, N_ST, S_LIM_RP, S_LIM_THR_HI, S_LIM_THR_LO, S_LIM_YAW,
+                              N_G, N_ST, S_HOVER_THR, S_LIM_RP, S_LIM_THR_HI, S_LIM_THR_LO, S_LIM_YAW,
                               S_MOT_LOST, S_MOTOR, S_VOLT_F, SPOOL_GROUND_IDLE, SPOOL_SHUT_DOWN,
                               SPOOL_THROTTLE_UNLIMITED)
 from autopilot.mixer import LOST_FILTER_S, mix_nb, mixer_table
@@ -182,3 +182,38 @@ def test_a_quad_never_declares_a_motor_lost():
     m = Mixer("quad-x")
     assert _starve_motor(m, 0, 3.0) is None                     # four rotors: nothing to fly around
     assert m.st[S_MOT_LOST] == -1.0
+
+
+@pytest.mark.parametrize("vehicle", ["quad-x", "hexa-x"])
+def test_throttle_mix_min_while_landing_caps_the_collective(vehicle):
+    """Low collective (a vehicle on the ground, still descending) and a roll demand: with
+    the full mix the collective rises until the roll fits above spin-min (attitude
+    first); at MOT_THR_MIX_MIN it may rise only to T (1 - mix) + hover mix, and the roll
+    shrinks to fit there instead (ArduPilot's throttle mix min), so the vehicle does not
+    lift itself to correct an attitude."""
+    m = Mixer(vehicle)
+    t_lo, _ = m.t_range
+    hover = 0.34
+    m.st[S_HOVER_THR] = hover
+    thrust, roll = 0.08, 0.2
+    m.mix(thrust, roll=roll)
+    raised = -m.wrench()[0]
+    w_full = m.wrench()
+    assert raised > -m.expected(thrust, 0.0, 0.0, 0.0)[0]           # collective raised
+    assert w_full[1] == pytest.approx(m.expected(thrust, roll, 0.0, 0.0)[1], rel=1e-9)
+    mix = m.g[G["THR_MIX_MIN"]]
+    assert mix == pytest.approx(0.1)
+    m = Mixer(vehicle)                 # fresh: one unbalanced call can trip lost-motor detection
+    m.st[S_HOVER_THR] = hover
+    mix_nb(m.st, m.g, m.table, thrust, roll, 0.0, 0.0, FLY, DT, mix)
+    cap = thrust * (1.0 - mix) + hover * mix
+    w = m.wrench()
+    assert -w[0] == pytest.approx(cap * -m.per_unit[0, 3], rel=1e-9)  # collective at the cap
+    assert 0.0 < w[1] < w_full[1]                                     # roll shrunk, same sign
+    assert m.thrusts().min() == pytest.approx(t_lo, rel=1e-9)        # ... just to fit
+    assert m.flags()[0] == 1.0
+    # a demand that fits at the capped collective is delivered as in flight
+    m = Mixer(vehicle)
+    m.st[S_HOVER_THR] = hover
+    mix_nb(m.st, m.g, m.table, 0.3, 0.02, 0.0, 0.0, FLY, DT, mix)
+    assert m.wrench() == pytest.approx(m.expected(0.3, 0.02, 0.0, 0.0), rel=1e-9, abs=1e-12)

@@ -150,3 +150,32 @@ def test_target_ne_is_the_horizontal_part_of_target():
             seg.s_m = frac * seg.length_m
             pos, vel, _ = seg.target()
             assert np.allclose(seg.target_ne(), (pos[0], pos[1], vel[0], vel[1]), rtol=0, atol=1e-12)
+
+
+def test_landing_runs_the_mixer_at_throttle_mix_min():
+    """LAND in an 8 m/s wind: the landing flag is up while the lander descends (not in a
+    GUIDED hover), and the mixer never lifts the collective above
+    T (1 - MOT_THR_MIX_MIN) + hover MOT_THR_MIX_MIN for attitude meanwhile; it lands."""
+    from autopilot import Mode
+    from autopilot.layout import S_EUL_TGT, S_THR_OUT, S_THRUST, SP_LANDING
+    from autopilot.estimator import euler_of_nb
+    from tests.autopilot.helpers import airborne
+    sim = airborne("quad-x", seed=2, wind=WindSpec(8.0, 90.0))
+    ap = sim.autopilot
+    assert ap.sp[SP_LANDING] == 0.0
+    assert ap.set_mode(Mode.LAND).ok
+    mix = ap.params["MOT_THR_MIX_MIN"]
+    flagged = 0
+    for _ in range(int(30.0 / 0.0025)):
+        sim.tick()
+        if not ap.armed:
+            break
+        st = ap.st
+        if ap.sp[SP_LANDING] != 0.0:
+            flagged += 1
+            r, p, _ = euler_of_nb(st)
+            if max(abs(r - st[S_EUL_TGT]), abs(p - st[S_EUL_TGT + 1])) < math.radians(30.0):
+                cap = max(st[S_THRUST], st[S_THRUST] * (1 - mix) + st[S_HOVER_THR] * mix)
+                assert st[S_THR_OUT] <= cap + 1e-9     # (cap > the spin-min floor: 0.1 hover)
+    assert flagged > 400                              # the whole descent (> 1 s at 400 Hz)
+    assert not ap.armed and ap.landed
