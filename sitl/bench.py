@@ -45,8 +45,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--realtime-seconds", type=float, default=3.0, metavar="S",
                    help="wall seconds of the paced (--speedup 1) jitter measurement (default 3; 0 skips)")
     p.add_argument("--no-log", action="store_true", help="measure the loop without recording")
-    p.add_argument("--repeat", type=int, default=3, metavar="N",
-                   help="best of N interleaved runs for each lockstep figure (default 3)")
+    p.add_argument("--repeat", type=int, default=5, metavar="N",
+                   help="best of N interleaved runs for each lockstep figure (default 5; single runs swing by tens of percent under other load)")
     p.add_argument("--json", action="store_true", help="print the figures as one JSON object")
 
 
@@ -183,7 +183,7 @@ def _best(results: list[dict], key: str) -> dict:
 
 
 def run_bench(vehicle: str = "quad-x", sim_seconds: float = 60.0, realtime_seconds: float = 3.0,
-              record: bool = True, repeat: int = 3) -> dict:
+              record: bool = True, repeat: int = 5) -> dict:
     """Every lockstep figure is the best of ``repeat`` runs, the variants interleaved so
     a burst of other load hits them alike."""
     bases, simus, loops, bares = [], [], [], []
