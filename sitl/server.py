@@ -32,7 +32,7 @@ from sitl.mavlink.params import ParamService, ParamStore
 from sitl.mavlink.state import VehicleLink
 from sitl.mavlink.streams import Streams
 from sitl.sim_params import LINK_PARAMS, SIM_PARAMS, apply_sim_param
-from sitl.simulation import SimConfig, Simulation
+from sitl.simulation import SimConfig, Simulation, flyable_spec
 from autopilot.params import ParameterTable
 from vehicles import DEFAULT_HOME, GeoPoint, WindSpec
 
@@ -102,11 +102,16 @@ class SitlServer:
         self.cfg = cfg
         self.recorder = None
         self.stats = {"rx": 0, "tx": 0, "dropped": 0, "handler_errors": 0}
-        self.links = LinkSet(links if links is not None else self._open_links())
-        self._beacon = BootBeacon(self.links, cfg.instance + 1, cfg.vehicle).start() if boot_beacon else None
+        # what a user can get wrong -- the vehicle, a --param -- is refused before any
+        # socket is opened (so the error never depends on the ports being free)
+        flyable_spec(sim_config.vehicle if sim_config is not None else cfg.vehicle)
         table_extra = LINK_PARAMS + SIM_PARAMS
         params = ParameterTable.for_vehicle(cfg.vehicle, extra=table_extra)
         params.set("SYSID_THISMAV", cfg.instance + 1)
+        for name, value in cfg.params.items():
+            params.set(name, value)
+        self.links = LinkSet(links if links is not None else self._open_links())
+        self._beacon = BootBeacon(self.links, cfg.instance + 1, cfg.vehicle).start() if boot_beacon else None
         if sim_config is None:
             sim_config = SimConfig(vehicle=cfg.vehicle, seed=cfg.seed, home=cfg.home, wind=cfg.wind)
         self.sim = Simulation(sim_config, table=params)

@@ -51,6 +51,19 @@ def airframe_from_spec(spec) -> Airframe:
                     motor_voltage_v=prop.voltage_nominal_v)
 
 
+def flyable_spec(vehicle: str):
+    """The vehicle's spec (name or .toml path), if the internal autopilot can fly it:
+    a clear error for a bad vehicle file, and VehicleKindError for an aircraft."""
+    spec = load_vehicle(vehicle)
+    if spec.kind != "multirotor":
+        raise VehicleKindError(
+            f"{spec.name} is a {KIND_NAMES.get(spec.kind, spec.kind)}: the internal autopilot (and "
+            f"so run/fly/bench) flies multirotors only; fly it open-loop with `skyloop "
+            f"response --vehicle {spec.name} --nonlinear`, or analyse it with trim, "
+            f"linearize, modes, sweep and design")
+    return spec
+
+
 @dataclass
 class SimConfig:
     vehicle: str = "quad-x"
@@ -82,13 +95,7 @@ class Simulation:
                  **kw) -> None:
         cfg = config or SimConfig(**kw)
         self.config = cfg
-        self.spec = load_vehicle(cfg.vehicle)
-        if self.spec.kind != "multirotor":
-            raise VehicleKindError(
-                f"{self.spec.name} is a {KIND_NAMES.get(self.spec.kind, self.spec.kind)}: the internal autopilot (and "
-                f"so run/fly/bench) flies multirotors only; fly it open-loop with `skyloop "
-                f"response --vehicle {self.spec.name} --nonlinear`, or analyse it with trim, "
-                f"linearize, modes, sweep and design")
+        self.spec = flyable_spec(cfg.vehicle)
         self.model = make_model(self.spec)
         self.aircraft = Aircraft(self.model, home=cfg.home, wind=cfg.wind, seed=cfg.seed,
                                  physics_rate_hz=cfg.physics_rate_hz,
