@@ -27,7 +27,7 @@ from autopilot.layout import (
     S_LEAN_MARGIN, S_LIM_RP, S_LIM_THR_HI, S_LIM_THR_LO, S_LIM_YAW, S_MOT_LOST, S_POS, S_POS_TGT, S_Q, S_RATE_DF,
     S_RATE_EPREV, S_RATE_I, S_RATE_TGT, S_SH_EUL, S_SH_RATE, S_THRUST, S_TIME, S_TORQUE, S_VEL,
     S_VEL_DF, S_VEL_EPREV, S_VEL_I, S_VEL_TGT, SP_ACC, SP_ACCEL_XY, SP_POS, SP_SPEED_DN, SP_SPEED_UP, SP_SPEED_XY,
-    SP_T, SP_THROTTLE, SP_VEL, V_ALTITUDE, V_CLIMB_RATE, YAW_RATE)
+    SP_LANDING, SP_T, SP_THROTTLE, SP_VEL, V_ALTITUDE, V_CLIMB_RATE, YAW_RATE)
 
 LEAN_THRUST_FRACTION = 0.8      # AC_ATTITUDE_CONTROL_ANGLE_LIMIT_THROTTLE_MAX
 LEAN_LIMIT_TC_S = 1.0           # AC_ATTITUDE_CONTROL_ANGLE_LIMIT_TC_DEFAULT
@@ -256,7 +256,10 @@ def position_z_nb(st: np.ndarray, g: np.ndarray, sp: np.ndarray, v_mode: int, dt
     err = vd_t - st[S_VEL + 2]
     integ = st[S_VEL_I + 2]
     step = g[G_VELZ_I] * err * dt
-    saturated = st[S_LIM_THR_HI] if step < 0.0 else st[S_LIM_THR_LO]
+    # anti-windup at the mixer's limits -- except down while landing: on the ground a
+    # lander's demand winds on to the lower limit, as ArduPilot's does, however the mixer
+    # flickers at spin-min holding the attitude (a hexa with a motor out)
+    saturated = st[S_LIM_THR_HI] if step < 0.0 else (0.0 if sp[SP_LANDING] != 0.0 else st[S_LIM_THR_LO])
     if saturated == 0.0 or step * integ < 0.0:
         integ += step
     imax = g[G_VELZ_IMAX]

@@ -179,3 +179,15 @@ def test_landing_runs_the_mixer_at_throttle_mix_min():
                 assert st[S_THR_OUT] <= cap + 1e-9     # (cap > the spin-min floor: 0.1 hover)
     assert flagged > 400                              # the whole descent (> 1 s at 400 Hz)
     assert not ap.armed and ap.landed
+
+
+def test_a_hexa_with_a_motor_out_is_disarmed_as_soon_as_a_whole_one():
+    """On the ground the attitude loop holding a five-motor hexa level keeps the mixer at
+    spin-min on and off; the lander's climb-rate integrator winds on down regardless (no
+    anti-windup stop while landing), so the land detector fires as it does for a whole
+    hexa -- not after ~9 s more of motors running on the ground (79.1 s against 69.8 s
+    for the square mission before)."""
+    whole = fly(load_mission(SQUARE), SimConfig(vehicle="hexa-x", seed=0))
+    failed = fly(load_mission(SQUARE), SimConfig(vehicle="hexa-x", seed=0), fail_motor=(1, 15.0))
+    assert whole.ok and failed.ok
+    assert failed.flight_time_s < whole.flight_time_s + 4.0, (failed.flight_time_s, whole.flight_time_s)
