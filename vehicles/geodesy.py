@@ -8,6 +8,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from numba import njit
+
 A_M = 6378137.0                       # WGS84 semi-major axis
 F = 1.0 / 298.257223563               # WGS84 flattening
 E2 = F * (2.0 - F)                    # first eccentricity squared
@@ -42,6 +44,7 @@ class GeoPoint:
 DEFAULT_HOME = GeoPoint(-35.363261, 149.165230, 584.0)
 
 
+@njit(cache=True)
 def geodetic_to_ecef(lat_deg: float, lon_deg: float, alt_m: float) -> tuple[float, float, float]:
     lat, lon = math.radians(lat_deg), math.radians(lon_deg)
     s, c = math.sin(lat), math.cos(lat)
@@ -50,6 +53,7 @@ def geodetic_to_ecef(lat_deg: float, lon_deg: float, alt_m: float) -> tuple[floa
             (n * (1.0 - E2) + alt_m) * s)
 
 
+@njit(cache=True)
 def ecef_to_geodetic(x: float, y: float, z: float) -> tuple[float, float, float]:
     """Bowring's method with two refinements: sub-millimetre on and near the Earth."""
     lon = math.atan2(y, x)
@@ -66,16 +70,22 @@ def ecef_to_geodetic(x: float, y: float, z: float) -> tuple[float, float, float]
     return math.degrees(lat), math.degrees(lon), alt
 
 
+@njit(cache=True)
+def ned_to_ecef(lat0_deg: float, lon0_deg: float, alt0_m: float, north_m: float,
+                east_m: float, down_m: float) -> tuple[float, float, float]:
+    """ECEF metres of a point given in NED metres from the home (lat0, lon0, alt0)."""
+    lat, lon = math.radians(lat0_deg), math.radians(lon0_deg)
+    sl, cl, so, co = math.sin(lat), math.cos(lat), math.sin(lon), math.cos(lon)
+    x0, y0, z0 = geodetic_to_ecef(lat0_deg, lon0_deg, alt0_m)
+    return (x0 - sl * co * north_m - so * east_m - cl * co * down_m,
+            y0 - sl * so * north_m + co * east_m - cl * so * down_m,
+            z0 + cl * north_m - sl * down_m)
+
+
 def ned_to_geodetic(home: GeoPoint, north_m: float, east_m: float, down_m: float) -> GeoPoint:
     """Geodetic position of a point given in NED metres from ``home``."""
-    lat, lon = math.radians(home.lat_deg), math.radians(home.lon_deg)
-    sl, cl, so, co = math.sin(lat), math.cos(lat), math.sin(lon), math.cos(lon)
-    x0, y0, z0 = geodetic_to_ecef(home.lat_deg, home.lon_deg, home.alt_m)
-    dx = -sl * co * north_m - so * east_m - cl * co * down_m
-    dy = -sl * so * north_m + co * east_m - cl * so * down_m
-    dz = cl * north_m - sl * down_m
-    lat_d, lon_d, alt = ecef_to_geodetic(x0 + dx, y0 + dy, z0 + dz)
-    return GeoPoint(lat_d, lon_d, alt)
+    x, y, z = ned_to_ecef(home.lat_deg, home.lon_deg, home.alt_m, north_m, east_m, down_m)
+    return GeoPoint(*ecef_to_geodetic(x, y, z))
 
 
 def geodetic_to_ned(home: GeoPoint, point: GeoPoint) -> tuple[float, float, float]:

@@ -16,7 +16,7 @@ import math
 import numpy as np
 from numba import njit
 
-from vehicles.geodesy import A_M, E2, GeoPoint
+from vehicles.geodesy import GeoPoint, ecef_to_geodetic, ned_to_ecef
 
 _TIME = {"type": "object", "title": "time",
          "properties": {"sec": {"type": "integer", "minimum": 0},
@@ -80,32 +80,12 @@ def _stamp(t_us: int) -> tuple[int, int]:
 
 @njit(cache=True)
 def ned_to_geodetic_nb(lat0_deg: float, lon0_deg: float, alt0_m: float, ned: np.ndarray) -> np.ndarray:
-    """(N, 3) NED m from a home -> (N, 3) [lat deg, lon deg, alt m]: the arithmetic of
-    :func:`vehicles.geodesy.ned_to_geodetic` (via ECEF, Bowring with refinements),
-    compiled for batches; tests compare the two."""
-    lat, lon = math.radians(lat0_deg), math.radians(lon0_deg)
-    sl, cl, so, co = math.sin(lat), math.cos(lat), math.sin(lon), math.cos(lon)
-    nn = A_M / math.sqrt(1.0 - E2 * sl * sl)
-    x0, y0, z0 = (nn + alt0_m) * cl * co, (nn + alt0_m) * cl * so, (nn * (1.0 - E2) + alt0_m) * sl
+    """(N, 3) NED m from a home -> (N, 3) [lat deg, lon deg, alt m]:
+    :func:`vehicles.geodesy.ned_to_geodetic` over a batch, on the same compiled pieces."""
     out = np.empty((len(ned), 3))
     for i in range(len(ned)):
-        north, east, down = ned[i, 0], ned[i, 1], ned[i, 2]
-        x = x0 - sl * co * north - so * east - cl * co * down
-        y = y0 - sl * so * north + co * east - cl * so * down
-        z = z0 + cl * north - sl * down
-        lo = math.atan2(y, x)
-        p = math.hypot(x, y)
-        la = math.atan2(z, p * (1.0 - E2))
-        alt = 0.0
-        for _ in range(5):
-            s = math.sin(la)
-            n = A_M / math.sqrt(1.0 - E2 * s * s)
-            alt = p / math.cos(la) - n if abs(la) < math.radians(89.0) else z / s - n * (1.0 - E2)
-            la = math.atan2(z, p * (1.0 - E2 * n / (n + alt)))
-        s = math.sin(la)
-        n = A_M / math.sqrt(1.0 - E2 * s * s)
-        alt = p / math.cos(la) - n if abs(la) < math.radians(89.0) else z / s - n * (1.0 - E2)
-        out[i, 0], out[i, 1], out[i, 2] = math.degrees(la), math.degrees(lo), alt
+        x, y, z = ned_to_ecef(lat0_deg, lon0_deg, alt0_m, ned[i, 0], ned[i, 1], ned[i, 2])
+        out[i, 0], out[i, 1], out[i, 2] = ecef_to_geodetic(x, y, z)
     return out
 
 
