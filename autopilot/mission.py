@@ -14,14 +14,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
+from autopilot.api import AutopilotApi
 from autopilot.io import Severity
 from autopilot.location import Location
 from skyloop.errors import MissionError
-
-if TYPE_CHECKING:
-    from autopilot.autopilot import Autopilot
 
 # MAV_CMD values
 NAV_WAYPOINT, NAV_LOITER_UNLIM, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH = 16, 17, 19, 20
@@ -195,7 +192,7 @@ class Mission:
 class MissionRunner:
     """Cursor over the mission: which navigation command flies and what do-commands run."""
 
-    def __init__(self, ap: "Autopilot") -> None:
+    def __init__(self, ap: AutopilotApi) -> None:
         self.ap = ap
         self.reset()
 

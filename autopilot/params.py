@@ -9,7 +9,7 @@ description says so.  Out-of-range or non-finite values are refused with a
 
 Per-vehicle defaults (designed gains, hover thrust, battery thresholds) come from
 ``autopilot/defaults/<vehicle>.parm`` (ArduPilot's ``NAME VALUE`` parameter file format),
-written by ``tools/design_gains.py``.
+written by ``tools/analysis/multirotor/design_gains.py``.
 """
 from __future__ import annotations
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from autopilot.fastloop import fast_loop_nb
+from autopilot.copter.fastloop import fast_loop_nb
 from autopilot.layout import M_DT, M_FLAGS, M_IMU, S_MOTOR
 from vehicles.atmosphere import isa_nb
 from vehicles.layout import ENV_RHO, X_PD

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from autopilot import Airframe, Autopilot, ParameterTable
-from autopilot.airframe import FRAME_CLASS
+from autopilot.copter.airframe import FRAME_CLASS
 from autopilot.layout import G_TRUTH
 from autopilot.io import BatteryReading, GpsReading, PilotInput
 from skyloop.errors import VehicleKindError

@@ -13,7 +13,7 @@ import time
 import numpy as np
 
 from autopilot import Mode
-from autopilot.arming import prearm_failures
+from autopilot.copter.arming import prearm_failures
 from autopilot.layout import (M_IMU, S_EUL_TGT, S_GYROF, S_POS_TGT, S_THR_OUT, S_VEL_TGT)
 from sitl.mavlink.codec import mavlink
 from sitl.mavlink.state import VehicleLink, clamp_int, deg_e7

@@ -22,7 +22,7 @@ from autopilot import Mode
 from autopilot.location import Location
 from autopilot.mission import (FENCE_CIRCLE_INCLUSION, FENCE_POLYGON_INCLUSION, NAV_LAND, NAV_TAKEOFF,
                                NAV_WAYPOINT, MissionItem, MissionItemError, item_problem, validate)
-from autopilot.failsafe import FenceRegion
+from autopilot.copter.failsafe import FenceRegion
 from sitl.mavlink.codec import mavlink as M
 from sitl.mavlink.messages import mission_current
 from sitl.mavlink.state import deg_e7

@@ -18,7 +18,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from autopilot.io import EventKind
 from autopilot.layout import S_GYROF, S_THRUST, S_VEL
-from autopilot.modes import Mode
+from autopilot.copter.modes import Mode
 from vehicles.layout import AUX_BATT_CURR, AUX_BATT_SOC, AUX_BATT_VOLT
 
 PEER = "telemetry"

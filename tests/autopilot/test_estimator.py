@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from autopilot import Mode
-from autopilot.arming import TILT_ERR_MAX
+from autopilot.copter.arming import TILT_ERR_MAX
 from autopilot.estimator import GPS_TIMEOUT_S
 from autopilot.layout import S_GPS_INNOV, S_GPS_OK, S_TILT_ERR
 from sitl.simulation import Simulation

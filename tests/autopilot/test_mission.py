@@ -3,7 +3,6 @@ import json
 import math
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,16 +10,15 @@ import pytest
 from autopilot import Mode
 from autopilot.location import Location
 from autopilot.mission import Mission, MissionItem, home_from_item
-from autopilot.navigation import CORNER_ACCEL
+from autopilot.copter.navigation import CORNER_ACCEL
 from sitl.fly import Exit, fly
 from sitl.missionfile import load_mission, save_mission
 from sitl.simulation import SimConfig, Simulation
 from skyloop.errors import MissionError
 from vehicles import GeoPoint, WindSpec
 from vehicles.geodesy import geodetic_to_ned
+from tests.paths import MISSIONS, SQUARE
 
-MISSIONS = Path(__file__).resolve().parents[2] / "missions"
-SQUARE = MISSIONS / "square.waypoints"
 HOME = MissionItem(0, 16, 0, x=-35.363261, y=149.165230, z=584.0)
 
 
@@ -89,7 +87,7 @@ def test_tour_mission_jump_delay_loiter_speed():
 
 
 def test_fly_cli_json_and_exit_code(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "sitl.cli", "fly", "--vehicle", "quad-x",
+    proc = subprocess.run([sys.executable, "-m", "skyloop", "fly", "--vehicle", "quad-x",
                            "--mission", str(SQUARE), "--json", "--seed", "3"],
                           capture_output=True, text=True, timeout=300, cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
@@ -100,7 +98,7 @@ def test_fly_cli_json_and_exit_code(tmp_path):
     assert all({"seq", "reached", "closest_m"} <= set(i) for i in d["items"])
     bad = tmp_path / "bad.waypoints"
     save_mission(bad, [HOME, MissionItem(1, 22, z=10), MissionItem(2, 999, z=10)])
-    proc = subprocess.run([sys.executable, "-m", "sitl.cli", "fly", "--mission", str(bad)],
+    proc = subprocess.run([sys.executable, "-m", "skyloop", "fly", "--mission", str(bad)],
                           capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert proc.returncode == 2 and "unsupported command 999" in proc.stderr
     assert "Traceback" not in proc.stderr
@@ -251,7 +249,7 @@ def test_waypoint_hold_time_param1():
 @pytest.mark.parametrize("radius_m", [0.0, 6.0])
 def test_pass_through_waypoint_rounds_the_corner_inside_its_acceptance_radius(radius_m):
     """param1 = 0: a 90 deg corner is flown as an arc through the acceptance radius R
-    (param2, 0: WPNAV_RADIUS) without stopping.  The arc (autopilot.navigation.corner)
+    (param2, 0: WPNAV_RADIUS) without stopping.  The arc (autopilot.copter.navigation.corner)
     cuts R/2 inside the corner, r = (R/2) / (1/cos 45 deg - 1), at the speed whose
     centripetal acceleration is CORNER_ACCEL * WPNAV_ACCEL: v = sqrt(CORNER_ACCEL a r)."""
     items = [HOME, MissionItem(1, 22, 3, z=10.0), _wp(2, 30.0, 0.0, radius_m=radius_m),

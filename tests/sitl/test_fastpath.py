@@ -5,7 +5,7 @@ import pytest
 from autopilot import Mode
 from sitl.missionfile import load_mission
 from sitl.simulation import SimConfig, Simulation
-from tests.autopilot.test_mission import SQUARE
+from tests.paths import SQUARE
 from vehicles import WindSpec
 
 

@@ -20,8 +20,8 @@ from pathlib import Path
 import pytest
 
 from sitl.testing import free_udp_port, sitl_server
+from tests.paths import SQUARE
 
-MISSION = Path(__file__).resolve().parents[2] / "missions" / "square.waypoints"
 SPEEDUP = 10.0                  # MAVProxy (pure Python) keeps up with the telemetry at 10x
 
 
@@ -137,7 +137,7 @@ def test_mavproxy_guided_takeoff_then_auto_mission(tmp_path):
             assert abs(ap.altitude_above_home_m - 10.0) < 1.0
 
             mark = len(mp.lines)
-            mp.send(f"wp load {MISSION}")
+            mp.send(f"wp load {SQUARE}")
             mp.since(mark, "Sent all 7 waypoints", 30)
             mp.since(mark, "MISSION_ACK: TYPE_MISSION: ACCEPTED", 10)
             assert ap.mission.count == 7

@@ -3,7 +3,7 @@ from pymavlink import mavutil
 
 from autopilot.mission import MissionItem
 from sitl.testing import sitl_instance
-from tests.autopilot.test_mission import SQUARE
+from tests.paths import SQUARE
 
 M = mavutil.mavlink
 

@@ -6,22 +6,21 @@ import subprocess
 import sys
 import threading
 import time
-from pathlib import Path
 
 import pytest
 from pymavlink import mavutil
 
 from sitl.server import GCS_PORT, TCP_PORT, UDP_IN_PORT, ServerConfig, SitlServer
 from sitl.testing import SitlClient, SitlTimeout, sitl_instance
+from tests.paths import ROOT
 
 M = mavutil.mavlink
-ROOT = Path(__file__).resolve().parents[2]
 
 
 def _skyloop(args, cwd):
     """Start `skyloop run ARGS` (this interpreter's install) in ``cwd``."""
     env = dict(os.environ, PYTHONUNBUFFERED="1")
-    return subprocess.Popen([sys.executable, "-m", "sitl.cli", "run", *args], cwd=cwd, env=env,
+    return subprocess.Popen([sys.executable, "-m", "skyloop", "run", *args], cwd=cwd, env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
 
@@ -149,7 +148,7 @@ def test_two_instances_side_by_side_both_fly():
 
 
 def test_bench_json_reports_ratios():
-    out = subprocess.run([sys.executable, "-m", "sitl.cli", "bench", "--json", "--sim-seconds", "3",
+    out = subprocess.run([sys.executable, "-m", "skyloop", "bench", "--json", "--sim-seconds", "3",
                           "--realtime-seconds", "0.5", "--no-log", "--repeat", "1"],
                          capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
@@ -185,7 +184,7 @@ def test_sitl_timeout_is_a_timeout_error():
      "argument --timeout: expected a positive number of seconds"),
 ])
 def test_bad_command_line_values_are_clear_errors(args, message, tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "sitl.cli", *args], capture_output=True,
+    proc = subprocess.run([sys.executable, "-m", "skyloop", *args], capture_output=True,
                           text=True, timeout=120, cwd=tmp_path)
     assert proc.returncode == 2, proc.stderr
     assert message in proc.stderr

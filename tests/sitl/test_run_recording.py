@@ -71,7 +71,7 @@ def test_run_records_client_session_and_resimulates_exactly(tmp_path):
     got_types = {m.get_type() for p in outbound for m in (parser.parse_buffer(p.data) or [])}
     assert {"HEARTBEAT", "COMMAND_ACK", "PARAM_VALUE", "GLOBAL_POSITION_INT"} <= got_types
 
-    res = subprocess.run([sys.executable, "-m", "sitl.cli", "replay", str(log), "--resim", "--json"],
+    res = subprocess.run([sys.executable, "-m", "skyloop", "replay", str(log), "--resim", "--json"],
                          capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stdout + res.stderr
     result = json.loads(res.stdout)

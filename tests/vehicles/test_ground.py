@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from tools.trim import trim_hover
+from tools.analysis.multirotor.trim import trim_hover
 from vehicles import Aircraft
 
 from tests.conftest import MULTIROTORS, model_of

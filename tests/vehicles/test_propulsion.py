@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from tools.trim import trim_hover
+from tools.analysis.multirotor.trim import trim_hover
 from vehicles import Aircraft, make_model
 from vehicles.atmosphere import RHO0_KG_M3
 from vehicles.battery import BatterySpec

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from tools.trim import trim_hover
+from tools.analysis.multirotor.trim import trim_hover
 from vehicles import DEFAULT_HOME, Aircraft, WindSpec
 from vehicles.geodesy import geodetic_to_ned
 from vehicles.sensors.mag import dipole_field_ned_t

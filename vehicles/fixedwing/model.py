@@ -27,7 +27,7 @@ from vehicles.fixedwing.propulsion import jet_thrust_nb, propeller_nb
 from vehicles.fixedwing.spec import COEFFICIENT_NAMES, FixedWingSpec, JetSpec
 from vehicles.layout import (ENV_RHO, ENV_VOLT, P_CRASH_SPEED, P_CRASH_TILT, P_GROUND_D,
                              P_GROUND_MODE, P_J, P_JINV, P_MASS, X_QW)
-from vehicles.model import RIGID_STATE_NAMES, SpecModel
+from vehicles.spec_model import RIGID_STATE_NAMES, SpecModel
 from vehicles.rotation import dcm_ned_from_frd
 
 EXTRA_STATE_NAMES = ("delta_e", "delta_a", "delta_r", "engine")

@@ -1,0 +1,392 @@
+"""The autopilot: sensors in, motor commands out, commands and events at its edge.
+
+It runs the numba fast loop (:mod:`autopilot.copter.fastloop`) every IMU sample and, every
+``slow_divider``-th sample (50 Hz by default), the Python layer: flight mode, mission,
+land detector, failsafes.  Everything time-based uses the time of the samples it is
+given (simulation time), never the wall clock.
+
+A host (the SITL loop, or a test) calls :meth:`set_imu` (+ the other ``set_*`` readings
+when they are new) and :meth:`tick`, then reads :attr:`motor_commands`; it sends
+commands (:meth:`arm`, :meth:`set_mode`, :meth:`takeoff`, ...) and drains
+:meth:`pop_events`.
+"""
+from __future__ import annotations
+
+import logging
+import math
+
+import numpy as np
+
+from autopilot.copter.airframe import Airframe
+from autopilot.copter.arming import prearm_failures
+from autopilot.estimator import N_HIST, estimator_init_nb, euler_of_nb
+from autopilot.copter.failsafe import FailsafeMonitor
+from autopilot.copter.fastloop import fast_loop_nb
+from autopilot.io import BatteryReading, Event, EventKind, GpsReading, PilotInput, Result, Severity
+from autopilot.layout import (G, G_TRUTH, M_BARO_ALT, M_BATT_V, M_DECL, M_DT, M_FLAGS,
+                              M_GPS_LAG, M_GPS_POS, M_GPS_VEL, M_IMU, M_MAG, N_G, N_MS, N_SP,
+                              N_ST, NEW_BARO, NEW_GPS, NEW_MAG, S_ALIGN_T, S_GPS_OK, S_HOVER_THR,
+                              S_INIT, S_LIM_THR_LO, S_MOTOR, S_POS, S_Q, S_THR_OUT, S_TIME,
+                              S_VEL, SP_LANDING, SP_SPOOL, SPOOL_GROUND_IDLE, SPOOL_SHUT_DOWN,
+                              SPOOL_THROTTLE_UNLIMITED)
+from autopilot.location import Location
+from autopilot.mission import Mission, MissionRunner
+from autopilot.copter.mixer import mixer_table
+from autopilot.copter.modes import MODE_CLASSES, Mode
+from autopilot.params import ParameterTable
+from autopilot.copter.targets import Targets
+
+log = logging.getLogger(__name__)
+LAND_DETECT_S = 1.0            # ArduPilot LAND_DETECTOR_TRIGGER_SEC
+TRUTH_EKF_TYPE = 10
+
+
+class Autopilot:
+    """A multirotor autopilot for one airframe."""
+
+    def __init__(self, airframe: Airframe, params: ParameterTable | None = None,
+                 slow_divider: int = 8) -> None:
+        self.airframe = airframe
+        self.params = params if params is not None else ParameterTable.for_vehicle(airframe.name)
+        self.st = np.zeros(N_ST)
+        self.sp = np.zeros(N_SP)
+        self.g = np.zeros(N_G)
+        self.ms = np.zeros(N_MS)
+        self.hist = np.zeros((N_HIST, 7))
+        self.mix = mixer_table(airframe.allocation_matrix)
+        self.targets = Targets(self.st, self.sp)
+        self.slow_divider = slow_divider
+        self._ticks = 0
+        self.time_s = 0.0
+        self._slow_last_s = 0.0
+        estimator_init_nb(self.st)
+        self.params.fill_gains(self.g, G)
+        self.params.on_change(self._param_changed)
+        self._apply_special_params()
+        self.st[S_HOVER_THR] = self.params["MOT_THST_HOVER"]
+        self.armed = False
+        self.landed = True
+        self._landed_since_s: float | None = None
+        self._idle_since_s: float | None = None
+        self.origin: Location | None = None
+        self.home: Location | None = None
+        self.home_ned = np.zeros(3)
+        self.battery = BatteryReading(0.0, 0.0, 0.0)
+        self.pilot = PilotInput()
+        self.gps: GpsReading | None = None
+        self.last_gcs_heartbeat_s: float | None = None
+        self.events: list[Event] = []
+        self._event_listeners: list = []
+        self.mission = Mission()
+        self.runner = MissionRunner(self)
+        self.failsafe = FailsafeMonitor(self)
+        self.mode_obj = MODE_CLASSES[Mode.STABILIZE](self)
+        self.truth_state: np.ndarray | None = None
+
+    # ------------------------------------------------------------------ parameters
+    def _param_changed(self, name: str, value: float) -> None:
+        d = self.params.defs[name]
+        if d.gain is not None:
+            self.g[G[d.gain]] = value * d.scale
+        self._apply_special_params()
+        self.emit(EventKind.PARAM, f"{name} = {value:g}", Severity.DEBUG, {"name": name, "value": value})
+
+    def _apply_special_params(self) -> None:
+        self.g[G_TRUTH] = 1.0 if self.params["AHRS_EKF_TYPE"] == TRUTH_EKF_TYPE else 0.0
+
+    def param_m(self, name: str) -> float:
+        """A centimetre parameter in metres (cm/s in m/s, cm/s/s in m/s/s)."""
+        return self.params[name] * 0.01
+
+    # ------------------------------------------------------------------ events
+    def emit(self, kind: EventKind, text: str = "", severity: Severity = Severity.INFO,
+             data: dict | None = None) -> None:
+        event = Event(self.time_s, kind, text, severity, data or {})
+        self.events.append(event)
+        for fn in self._event_listeners:
+            fn(event)
+        if severity <= Severity.WARNING:
+            log.info("%.2f %s", self.time_s, text)
+
+    def text(self, text: str, severity: Severity = Severity.INFO) -> None:
+        self.emit(EventKind.TEXT, text, severity)
+
+    def on_event(self, fn) -> None:
+        """Call ``fn(event)`` for every event as it is emitted (recorders, links)."""
+        self._event_listeners.append(fn)
+
+    def pop_events(self) -> list[Event]:
+        out, self.events = self.events, []
+        return out
+
+    # ------------------------------------------------------------------ sensor input
+    def set_imu(self, gyro_rad_s, accel_m_s2, dt_s: float) -> None:
+        ms = self.ms
+        ms[M_IMU:M_IMU + 3] = gyro_rad_s
+        ms[M_IMU + 3:M_IMU + 6] = accel_m_s2
+        ms[M_DT] = dt_s
+
+    def set_baro(self, pressure_altitude_m: float) -> None:
+        self.ms[M_BARO_ALT] = pressure_altitude_m
+        self.ms[M_FLAGS] = int(self.ms[M_FLAGS]) | NEW_BARO
+
+    def set_mag(self, field_body, declination_rad: float) -> None:
+        self.ms[M_MAG:M_MAG + 3] = field_body
+        self.ms[M_DECL] = declination_rad
+        self.ms[M_FLAGS] = int(self.ms[M_FLAGS]) | NEW_MAG
+
+    def set_gps(self, fix: GpsReading) -> None:
+        self.gps = fix
+        if fix.fix_type < 3:
+            return
+        here = Location(fix.lat_deg, fix.lon_deg, fix.alt_m)
+        if self.origin is None:
+            self.origin = here
+            self.text(f"EKF3 IMU0 origin set {fix.lat_deg:.6f} {fix.lon_deg:.6f}")
+        n, e, d = self.origin.offset_ned(here)
+        self.ms[M_GPS_POS:M_GPS_POS + 3] = (n, e, d)
+        self.ms[M_GPS_VEL:M_GPS_VEL + 3] = fix.vel_ned_m_s
+        self.ms[M_GPS_LAG] = fix.lag_s
+        self.ms[M_FLAGS] = int(self.ms[M_FLAGS]) | NEW_GPS
+
+    def set_battery(self, reading: BatteryReading) -> None:
+        self.battery = reading
+        self.ms[M_BATT_V] = reading.voltage_v
+
+    def set_pilot(self, pilot: PilotInput) -> None:
+        self.pilot = pilot
+
+    def set_truth(self, q, pos_ned, vel_ned) -> None:
+        """Truth for AHRS_EKF_TYPE = 10, written into the estimate before each tick.
+
+        ``pos_ned`` must be relative to this autopilot's EKF origin (:attr:`origin`)."""
+        self.truth_state = np.concatenate([q, pos_ned, vel_ned])
+
+    def gcs_heartbeat(self) -> None:
+        self.last_gcs_heartbeat_s = self.time_s
+
+    # ------------------------------------------------------------------ running
+    def tick(self) -> np.ndarray:
+        """One fast-loop step on the current IMU sample; every slow_divider-th also the
+        modes and failsafes.  Returns the motor commands (0..1)."""
+        self.time_s += self.ms[M_DT]
+        if self.g[G_TRUTH] and self.truth_state is not None:
+            self._write_truth()
+        fast_loop_nb(self.st, self.g, self.sp, self.ms, self.hist, self.mix)
+        self.ms[M_FLAGS] = 0
+        self._after_fast_loop()
+        return self.motor_commands
+
+    def fast_loop_done(self) -> None:
+        """The rest of :meth:`tick` when the fast loop ran inside a caller's fused kernel
+        (``sitl.fastpath.tick_nb``: same arrays, same order).  Not for truth mode."""
+        self.time_s += self.ms[M_DT]
+        self._after_fast_loop()
+
+    def _after_fast_loop(self) -> None:
+        self._ticks += 1
+        if self._ticks % self.slow_divider == 0:
+            self.slow_update()
+
+    def _write_truth(self) -> None:
+        t = self.truth_state
+        st = self.st
+        st[S_Q:S_Q + 4] = t[0:4]
+        st[S_POS:S_POS + 3] = t[4:7]
+        st[S_VEL:S_VEL + 3] = t[7:10]
+        st[S_TIME] += self.ms[M_DT]
+        st[S_INIT] = 1.0
+        st[S_ALIGN_T] += self.ms[M_DT]
+        st[S_GPS_OK] = 1.0 if (self.gps is not None and self.gps.fix_type >= 3) else 0.0
+
+    def slow_update(self) -> None:
+        """Modes, mission, land detector, failsafes (50 Hz)."""
+        dt = self.time_s - self._slow_last_s
+        self._slow_last_s = self.time_s
+        self._update_land_detector()
+        self.failsafe.update()
+        self.sp[SP_LANDING] = 0.0                # a lander sets it again while it descends
+        if self.armed:
+            self.mode_obj.update(dt)
+            self._auto_disarm_check()
+        else:
+            self.sp[SP_SPOOL] = SPOOL_SHUT_DOWN
+            self.mode_obj.update_disarmed(dt)
+
+    @property
+    def motor_commands(self) -> np.ndarray:
+        return self.st[S_MOTOR:S_MOTOR + self.airframe.n_motors]
+
+    # ------------------------------------------------------------------ estimate
+    @property
+    def position_ned(self) -> np.ndarray:
+        """Estimated position, NED m from the EKF origin."""
+        return self.st[S_POS:S_POS + 3].copy()
+
+    @property
+    def velocity_ned(self) -> np.ndarray:
+        return self.st[S_VEL:S_VEL + 3].copy()
+
+    @property
+    def euler(self) -> tuple[float, float, float]:
+        return euler_of_nb(self.st)
+
+    @property
+    def quaternion(self) -> np.ndarray:
+        return self.st[S_Q:S_Q + 4].copy()
+
+    @property
+    def hover_thrust(self) -> float:
+        """Current estimate of the collective thrust fraction at hover."""
+        return float(self.st[S_HOVER_THR])
+
+    @property
+    def attitude_ok(self) -> bool:
+        return self.st[S_INIT] > 0.0 and self.st[S_ALIGN_T] > 1.0
+
+    @property
+    def position_ok(self) -> bool:
+        return self.attitude_ok and self.st[S_GPS_OK] > 0.0 and self.origin is not None
+
+    @property
+    def altitude_above_home_m(self) -> float:
+        return float(self.home_ned[2] - self.st[S_POS + 2])
+
+    @property
+    def location(self) -> Location | None:
+        if self.origin is None:
+            return None
+        n, e, d = self.st[S_POS:S_POS + 3]
+        return self.origin.moved(n, e, d)
+
+    def ned_of(self, loc: Location, relative_alt: bool) -> np.ndarray:
+        """NED (from the EKF origin) of a location; ``relative_alt``: loc.alt_m is above home."""
+        n, e, _ = self.origin.offset_ned(loc)
+        down = self.home_ned[2] - loc.alt_m if relative_alt else -(loc.alt_m - self.origin.alt_m)
+        return np.array([n, e, down])
+
+    # ------------------------------------------------------------------ arming
+    def arm(self, force: bool = False) -> Result:
+        if self.armed:
+            return Result.accept()
+        if not force:
+            failures = prearm_failures(self)
+            if failures:
+                self.text(f"PreArm: {failures[0]}", Severity.CRITICAL)
+                return Result.deny(failures[0], temporary=True)
+        self.armed = True
+        self.landed = True
+        self._idle_since_s = self.time_s
+        self.sp[SP_SPOOL] = SPOOL_GROUND_IDLE
+        if self.position_ok:
+            self.set_home_here()
+        self.mode_obj.enter()
+        self.emit(EventKind.ARMED, "Arming motors", Severity.INFO)
+        return Result.accept()
+
+    def disarm(self, reason: str = "", force: bool = False) -> Result:
+        if not self.armed:
+            return Result.accept()
+        if not force and not self.landed:
+            return Result.deny("vehicle is flying (use force to disarm in the air)")
+        self.armed = False
+        self.sp[SP_SPOOL] = SPOOL_SHUT_DOWN
+        self.emit(EventKind.DISARMED, f"Disarming motors{': ' + reason if reason else ''}")
+        if self.mission.items and self.runner.finished:
+            self.runner.reset()
+        return Result.accept()
+
+    def set_home_here(self) -> None:
+        loc = self.location
+        if loc is None:
+            return
+        self.home = loc
+        self.home_ned = self.position_ned
+        self.emit(EventKind.HOME, "home set", Severity.DEBUG,
+                  {"lat": loc.lat_deg, "lon": loc.lon_deg, "alt": loc.alt_m})
+
+    def set_home(self, loc: Location) -> Result:
+        if self.origin is None:
+            return Result.deny("no position estimate yet", temporary=True)
+        self.home = loc
+        n, e, _ = self.origin.offset_ned(loc)
+        self.home_ned = np.array([n, e, -(loc.alt_m - self.origin.alt_m)])
+        self.emit(EventKind.HOME, "home set", Severity.INFO,
+                  {"lat": loc.lat_deg, "lon": loc.lon_deg, "alt": loc.alt_m})
+        return Result.accept()
+
+    # ------------------------------------------------------------------ modes
+    @property
+    def mode(self) -> Mode:
+        return self.mode_obj.number
+
+    def set_mode(self, mode: Mode | int, reason: str = "") -> Result:
+        try:
+            mode = Mode(int(mode))
+        except ValueError:
+            return Result.deny(f"unknown mode {mode}")
+        if mode == self.mode:
+            return Result.accept()
+        new = MODE_CLASSES[mode](self)
+        refusal = new.refusal()
+        if refusal:
+            self.text(f"Mode change to {mode.name} failed: {refusal}", Severity.WARNING)
+            return Result.deny(refusal, temporary=True)
+        self.mode_obj.exit()
+        self.mode_obj = new
+        new.enter()
+        self.emit(EventKind.MODE, f"Mode {mode.name}{' (' + reason + ')' if reason else ''}",
+                  Severity.INFO, {"mode": int(mode)})
+        return Result.accept()
+
+    def takeoff(self, alt_m: float) -> Result:
+        """Guided takeoff to ``alt_m`` above home (must be armed, landed, in GUIDED)."""
+        if self.mode != Mode.GUIDED:
+            return Result.deny("takeoff needs GUIDED mode")
+        if not self.armed:
+            return Result.deny("not armed", temporary=True)
+        if not self.landed:
+            return Result.deny("already flying")
+        if not 0.5 <= alt_m <= 1000.0 or not math.isfinite(alt_m):
+            return Result.deny(f"takeoff altitude {alt_m} m out of range 0.5-1000")
+        self.mode_obj.start_takeoff(alt_m)
+        return Result.accept()
+
+    # ------------------------------------------------------------------ landing
+    def start_flying(self) -> None:
+        """Motors to full range: the mode wants to leave the ground."""
+        self.sp[SP_SPOOL] = SPOOL_THROTTLE_UNLIMITED
+        if self.landed:
+            self.landed = False
+            self._landed_since_s = None
+            self.emit(EventKind.TAKEOFF, "takeoff", Severity.INFO)
+
+    def ground_idle(self) -> None:
+        self.sp[SP_SPOOL] = SPOOL_GROUND_IDLE
+
+    def _update_land_detector(self) -> None:
+        if not self.armed or self.landed:
+            self._landed_since_s = None
+            return
+        low_thrust = self.st[S_LIM_THR_LO] > 0.0 or self.st[S_THR_OUT] < 0.4 * self.st[S_HOVER_THR]
+        # horizontal speed only counts with GPS: without it the estimate drifts
+        still = abs(self.st[S_VEL + 2]) < 0.5 and (
+            not self.position_ok or math.hypot(*self.st[S_VEL:S_VEL + 2]) < 1.0)
+        if low_thrust and still:
+            if self._landed_since_s is None:
+                self._landed_since_s = self.time_s
+            elif self.time_s - self._landed_since_s >= LAND_DETECT_S:
+                self.landed = True
+                self._idle_since_s = self.time_s
+                self.emit(EventKind.LANDED, "Landed", Severity.INFO)
+                self.mode_obj.on_landed()
+        else:
+            self._landed_since_s = None
+
+    def _auto_disarm_check(self) -> None:
+        delay = self.params["DISARM_DELAY"]
+        if delay <= 0 or not self.landed or self.sp[SP_SPOOL] != SPOOL_GROUND_IDLE:
+            self._idle_since_s = self.time_s
+            return
+        if self._idle_since_s is not None and self.time_s - self._idle_since_s >= delay:
+            self.disarm("auto-disarm after landing")

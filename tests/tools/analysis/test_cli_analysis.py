@@ -1,0 +1,78 @@
+"""`skyloop vehicles | trim | linearize | modes` as a user runs them (real subprocesses)."""
+import json
+import subprocess
+import sys
+
+import pytest
+
+from tests.conftest import MULTIROTORS
+from tests.paths import SQUARE
+
+
+def skyloop(*args, check=True):
+    proc = subprocess.run([sys.executable, "-m", "skyloop", *args], capture_output=True, text=True,
+                          timeout=120)
+    if check:
+        assert proc.returncode == 0, proc.stderr
+    return proc
+
+
+def test_help_lists_subcommands():
+    out = skyloop("--help").stdout
+    for cmd in ("run", "vehicles", "trim", "linearize", "modes"):
+        assert cmd in out
+
+
+def test_vehicles_lists_the_required_frames():
+    out = skyloop("vehicles").stdout
+    for name in ("quad-x", "quad-plus", "hexa-x", "y6", "mini-quad"):
+        assert name in out
+    listed = json.loads(skyloop("vehicles", "--json").stdout)
+    assert {"quad-x", "y6"} <= {v["name"] for v in listed}
+
+
+@pytest.mark.parametrize("name", MULTIROTORS)
+def test_trim_json(name):
+    d = json.loads(skyloop("trim", "--vehicle", name, "--json").stdout)
+    assert d["vehicle"] == name
+    assert d["total_thrust_n"] == pytest.approx(d["mass_kg"] * 9.80665, rel=1e-3)
+    assert 0.0 < d["hover_throttle"] < 1.0
+    assert all({"omega_rad_s", "command"} <= set(m) for m in d["motors"])
+    assert d["residual_wrench_ratio"] < 1e-9
+
+
+def test_linearize_and_modes_json():
+    lin = json.loads(skyloop("linearize", "--vehicle", "quad-x", "--json").stdout)
+    n = len(lin["states"])
+    assert n == 16 and len(lin["A"]) == n and len(lin["B"][0]) == 4
+    assert lin["states"][:3] == ["pn", "pe", "pd"]
+    modes = json.loads(skyloop("modes", "--vehicle", "y6", "--json").stdout)
+    assert modes["vehicle"] == "y6"
+    for m in modes["modes"]:
+        assert {"name", "eigenvalue", "wn_rad_s", "zeta", "tau_s"} <= set(m)
+        assert len(m["eigenvalue"]) == 2
+
+
+def test_readable_tables():
+    assert "hover trim of quad-x" in skyloop("trim").stdout
+    assert "motor1_subsidence" in skyloop("modes", "--vehicle", "mini-quad").stdout
+    assert "A (16x16)" in skyloop("linearize").stdout
+
+
+def test_bad_vehicle_is_a_clear_error():
+    proc = skyloop("trim", "--vehicle", "no-such", check=False)
+    assert proc.returncode == 2
+    assert "unknown vehicle 'no-such'" in proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+@pytest.mark.parametrize("command", [("run", "--no-log", "--duration", "1"),
+                                     ("fly", "--no-log", "--mission",
+                                      str(SQUARE)),
+                                     ("bench", "--no-log", "--repeat", "1")])
+def test_aircraft_given_to_the_multirotor_autopilot_is_a_clear_error(command):
+    proc = skyloop(command[0], "--vehicle", "aerosonde", *command[1:], check=False)
+    assert proc.returncode == 2
+    assert "aerosonde is a fixed-wing aircraft: the internal autopilot" in proc.stderr
+    assert "skyloop response --vehicle aerosonde --nonlinear" in proc.stderr
+    assert "Traceback" not in proc.stderr
