@@ -31,6 +31,7 @@ from autopilot.io import EventKind
 from autopilot.mission import (NAV_LAND, NAV_RETURN_TO_LAUNCH, NAV_TAKEOFF, NAV_WAYPOINT,
                                RELATIVE_FRAMES, MissionItem)
 from sitl import argtypes
+from sitl.estimate_errors import EstimateErrors
 from sitl.missionfile import load_mission, save_mission
 from sitl.simulation import SimConfig, Simulation
 from skyloop.errors import MissionError, SkyloopError
@@ -39,6 +40,7 @@ from vehicles.geodesy import geodetic_to_ned
 from vehicles.wind import turbulence_level
 
 SAMPLE_EVERY_TICKS = 8        # truth sampled at 50 Hz
+ESTIMATE_EVERY_SAMPLES = 5    # estimate vs truth at 10 Hz
 
 
 class Exit(Enum):
@@ -81,6 +83,7 @@ class FlightReport:
     mission_complete: bool
     events: list[str] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    estimator: dict = field(default_factory=dict)     # EstimateErrors.to_dict() while armed
 
     @property
     def ok(self) -> bool:
@@ -92,7 +95,7 @@ class FlightReport:
                 "landing_error_m": None if self.landing_error_m is None else round(self.landing_error_m, 3),
                 "flight_time_s": round(self.flight_time_s, 2), "sim_time_s": round(self.sim_time_s, 2),
                 "disarmed": self.disarmed, "mission_complete": self.mission_complete,
-                "events": self.events, "notes": self.notes}
+                "estimator": self.estimator, "events": self.events, "notes": self.notes}
 
 
 def _truth_targets(sim: Simulation, items: list[MissionItem], home_true: np.ndarray) -> list[ItemReport]:
@@ -156,6 +159,7 @@ def fly(items: list[MissionItem], config: SimConfig, timeout_s: float = 900.0,
     events: list[str] = []
     end_us = sim.time_us + int(timeout_s * 1e6)
     exit_reason = Exit.TIMEOUT
+    errors = EstimateErrors()
     k = 0
     while sim.time_us < end_us:
         sim.tick()
@@ -168,6 +172,8 @@ def fly(items: list[MissionItem], config: SimConfig, timeout_s: float = 900.0,
             continue
         pos = sim.aircraft.position_ned
         max_tilt = max(max_tilt, sim.tilt_deg())
+        if k % (SAMPLE_EVERY_TICKS * ESTIMATE_EVERY_SAMPLES) == 0:
+            errors.sample(sim)
         for r in reports:
             if r.target_ned is not None:
                 diff = pos - r.target_ned
@@ -203,7 +209,7 @@ def fly(items: list[MissionItem], config: SimConfig, timeout_s: float = 900.0,
     flight_time = sim.time_s - t_arm
     return FlightReport(config.vehicle, exit_reason, reports, max_tilt, landing_error, flight_time,
                         sim.time_s, not ap.armed, mission_done or _last_nav_reached(reports),
-                        events, notes)
+                        events, notes, errors.to_dict())
 
 
 def _attach_recorder(recorder, sim: Simulation, items: list[MissionItem], config: SimConfig,
