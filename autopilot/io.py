@@ -21,6 +21,9 @@ class GpsReading:
     satellites: int = 0
     h_acc_m: float = 99.0
     lag_s: float = 0.0
+    v_acc_m: float = 99.0
+    speed_acc_m_s: float = 99.0
+    hdop: float = 99.99
 
 
 @dataclass(frozen=True)

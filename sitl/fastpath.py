@@ -49,13 +49,13 @@ def tick_nb(x: np.ndarray, u: np.ndarray, env: np.ndarray, p: np.ndarray, rot: n
             work: np.ndarray, dt_s: float, n_steps: int, home_alt_m: float,
             imu_spec: np.ndarray, imu_bias: np.ndarray, imu_noise: np.ndarray, imu_row: int,
             tick_dt_s: float, imu_out: np.ndarray,
-            st: np.ndarray, g: np.ndarray, sp: np.ndarray, ms: np.ndarray, hist: np.ndarray,
+            st: np.ndarray, g: np.ndarray, sp: np.ndarray, ms: np.ndarray, ekf: np.ndarray,
             mix: np.ndarray) -> None:
     """A whole tick: :func:`physics_imu_nb`, the fast loop, and its motor commands into
     ``u`` (the autopilot's ``Autopilot.tick`` minus its Python bookkeeping)."""
     physics_imu_nb(x, u, env, p, rot, aux, batt, wind, turb, work, dt_s, n_steps, home_alt_m,
                    imu_spec, imu_bias, imu_noise, imu_row, tick_dt_s, imu_out, ms)
-    fast_loop_nb(st, g, sp, ms, hist, mix)
+    fast_loop_nb(st, g, sp, ms, ekf, mix)
     ms[M_FLAGS] = 0.0
     for i in range(u.shape[0]):
         u[i] = st[S_MOTOR + i]

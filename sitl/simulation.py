@@ -164,7 +164,7 @@ class Simulation:
         tick_nb(ac.x, ac.u, ac.env, ac._params, ac._table, ac.aux, ac.batt, ac.wind,
                 ac.turbulence_noise.array, ac.work, ac.dt_s, n, ac.home.alt_m,
                 imu.packed, imu.bias, imu.noise.array, row, dt, imu.out,
-                ap.st, ap.g, ap.sp, ap.ms, ap.hist, ap.mix)
+                ap.st, ap.g, ap.sp, ap.ms, ap.ekf, ap.mix)
         ac.time_us += n * ac.dt_us
         self.time_us = t_us
         if not self.rc_failed:
@@ -226,13 +226,13 @@ class Simulation:
             ap.set_baro(self.last_baro.altitude_m)
         if t_us % self.mag_period_us == self.mag_period_us // 2 or t_us == self.ap_period_us:
             self.last_mag_t = sensors.mag.sample(ac.dcm)
-            ap.set_mag(self.last_mag_t, sensors.mag.declination_rad)
+            ap.set_mag(self.last_mag_t, sensors.mag.declination_rad, sensors.mag.spec.lag_s)
         if t_us % self.gps_period_us == 0:
             sensors.gps.measure(ac.time_s, ac.position_ned, ac.velocity_ned)
         for fix in sensors.gps.poll(ac.time_s):
             ap.set_gps(GpsReading(fix.time_s, fix.fix_type, fix.position.lat_deg, fix.position.lon_deg,
                                   fix.position.alt_m, fix.vel_ned_m_s, fix.satellites, fix.h_acc_m,
-                                  sensors.gps.spec.lag_s))
+                                  sensors.gps.spec.lag_s, fix.v_acc_m, fix.speed_acc_m_s, fix.hdop))
         if t_us % self.batt_period_us == 0:
             b = ac.battery_state
             ap.set_battery(BatteryReading(b["voltage_v"], b["current_a"], b["used_ah"] * 1000.0))
@@ -262,7 +262,7 @@ class Simulation:
         """True position in the autopilot's NED frame (for comparing with its estimate)."""
         return self.aircraft.position_ned - self._origin_ned()
 
-    def wait_ready(self, timeout_s: float = 30.0) -> bool:
+    def wait_ready(self, timeout_s: float = 60.0) -> bool:
         """Run until the autopilot has a position estimate (GPS fix, aligned attitude)."""
         return self.run_until(lambda s: s.autopilot.position_ok and s.autopilot.gps is not None, timeout_s)
 

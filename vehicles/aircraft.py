@@ -72,7 +72,7 @@ class Aircraft:
         self.turbulence_noise = NormalBlock(component_rng(seed, "turbulence"), 3)
         self.work = np.zeros((6, model.n_states))
         self.sensors = SensorSuite.create(sensors, home, seed)
-        self._params = model.params
+        self._params = model.params.copy()      # its own: the contact state lives in it
         self._table = model.table.copy()
 
     def _init_specific_force(self) -> None:

@@ -15,9 +15,10 @@ import math
 import numpy as np
 from numba import njit
 
-from vehicles.ground import ground_contact_nb
+from vehicles.ground import wheel_contact_nb
 from vehicles.layout import (AUX_FX, AUX_FY, AUX_FZ, AUX_SUM_FX, AUX_SUM_FY, AUX_SUM_FZ,
-                             AUX_SUM_GX, AUX_SUM_GY, AUX_SUM_GZ, AUX_SUM_T, AUX_TIME_S, X_QW)
+                             AUX_SUM_GX, AUX_SUM_GY, AUX_SUM_GZ, AUX_SUM_T, AUX_TIME_S, P_GROUND_MODE,
+                             X_QW)
 from vehicles.rotation import quat_normalize_nb
 
 
@@ -57,12 +58,12 @@ def post_step_nb(x: np.ndarray, aux: np.ndarray, p: np.ndarray, x0: np.ndarray,
     """Constraints and outputs after one integration step of ``dt`` seconds.
 
     ``x0``: the state before the step; ``vn0, ve0, vd0``: its NED velocity.
-    Renormalises the quaternion, applies ground contact, then writes the specific force
+    Renormalises the quaternion, applies the wheel-mode ground constraint, then writes the specific force
     (mean kinematic acceleration over the step minus gravity, body axes) for the IMU.
     """
     quat_normalize_nb(x, X_QW)
-    yaw0 = math.atan2(2.0 * (x0[6] * x0[9] + x0[7] * x0[8]), 1.0 - 2.0 * (x0[8] ** 2 + x0[9] ** 2))
-    ground_contact_nb(x, aux, p, x0[0], x0[1], yaw0)
+    if p[P_GROUND_MODE] == 1.0:           # wheels: the constraint (skids are contact forces)
+        wheel_contact_nb(x, aux, p)
     vn1, ve1, vd1 = velocity_ned_nb(x)
     an = (vn1 - vn0) / dt
     ae = (ve1 - ve0) / dt

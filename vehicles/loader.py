@@ -283,8 +283,21 @@ def parse_battery(t: Fields) -> BatterySpec:
 
 
 def parse_ground(t: Fields) -> GroundSpec:
+    raw_legs = t.raw("legs_m", [])
+    ok = isinstance(raw_legs, list) and len(raw_legs) <= 8 and all(
+        isinstance(leg, list) and len(leg) == 3 and all(
+            isinstance(c, (int, float)) and not isinstance(c, bool) and math.isfinite(c) for c in leg)
+        for leg in raw_legs)
+    if not ok or any(leg[2] <= 0 for leg in raw_legs):
+        raise t.error("legs_m", f"expected up to 8 [x, y, z] foot positions in metres, body "
+                                f"axes, z > 0 below the CG; got {raw_legs!r}")
+    legs = tuple(tuple(float(c) for c in leg) for leg in raw_legs)
     spec = GroundSpec(crash_speed_m_s=t.number("crash_speed_m_s", 3.0, positive=True),
-                      crash_tilt_deg=t.number("crash_tilt_deg", 60.0, positive=True, max_value=180.0))
+                      crash_tilt_deg=t.number("crash_tilt_deg", 60.0, positive=True, max_value=180.0),
+                      legs=legs,
+                      leg_radius_fraction=t.number("leg_radius_fraction", 0.8, positive=True, max_value=2.0),
+                      leg_depth_fraction=t.number("leg_depth_fraction", 0.35, positive=True, max_value=5.0),
+                      friction=t.number("friction", 1.0, positive=True, max_value=2.0))
     t.check_unknown()
     return spec
 

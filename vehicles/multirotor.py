@@ -22,6 +22,8 @@ from numba import njit
 
 from vehicles.atmosphere import RHO0_KG_M3
 from vehicles.battery import battery_update_nb
+from vehicles.ground import (A_ON, MAX_LEGS, N_ANCHOR, lowest_foot_clearance_nb, skid_anchor_update_nb,
+                             skid_contact_wrench_nb, skid_parameters, skid_touchdown_nb)
 from vehicles.integrator import post_step_nb, rk4_finish_nb, rk4_stage_nb, velocity_ned_nb
 from vehicles.layout import (AUX_POWER_W, AUX_TIME_S, ENV_FDIST_D, ENV_FDIST_E, ENV_FDIST_N,
                              ENV_GRAVITY, ENV_MDIST_X, ENV_MDIST_Y, ENV_MDIST_Z, ENV_RHO,
@@ -44,7 +46,29 @@ P_DLIN = P_COMMON + 2        # 3: linear drag, N s/m
 P_DQUAD = P_COMMON + 5       # 3: quadratic drag at rho0, N s^2/m^2
 P_RDLIN = P_COMMON + 8       # 3: linear rotational drag, N m s
 P_RDQUAD = P_COMMON + 11     # 3: quadratic rotational drag, N m s^2
-N_PARAMS = P_COMMON + 14
+P_SKID_K = P_COMMON + 14     # landing gear: stiffness per foot, N/m
+P_SKID_C = P_COMMON + 15     # damping per foot, N s/m
+P_SKID_MU = P_COMMON + 16    # friction coefficient
+P_NLEGS = P_COMMON + 18      # number of feet
+P_LEG_REACH = P_COMMON + 19  # farthest foot from the CG, m (skips the contact test aloft)
+P_LEGS = P_COMMON + 20       # MAX_LEGS x 3: foot positions, body FRD, m
+# MAX_LEGS x N_ANCHOR: the feet's stiction anchors -- contact state held over a step (as the
+# environment is) and moved after it, not vehicle data; none in a fresh pack
+P_ANCHORS = P_LEGS + 3 * MAX_LEGS
+N_PARAMS = P_ANCHORS + N_ANCHOR * MAX_LEGS
+
+
+def landing_gear(spec: MultirotorSpec) -> np.ndarray:
+    """Foot positions (n x 3, body FRD, m): the spec's, or four feet at 45 deg between
+    the body axes under the rotors (see :class:`vehicles.spec.GroundSpec`)."""
+    g = spec.ground
+    if g.legs:
+        return np.array(g.legs, dtype=float)
+    radius = g.leg_radius_fraction * float(np.mean([math.hypot(r.position_m[0], r.position_m[1])
+                                                    for r in spec.rotors]))
+    a = [math.radians(45.0 + 90.0 * k) for k in range(4)]
+    depth = g.leg_depth_fraction * radius
+    return np.array([[radius * math.cos(b), radius * math.sin(b), depth] for b in a])
 
 
 def pack_multirotor(spec: MultirotorSpec, ground_d_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
@@ -66,6 +90,12 @@ def pack_multirotor(spec: MultirotorSpec, ground_d_m: float = 0.0) -> tuple[np.n
     p[P_DQUAD:P_DQUAD + 3] = d.quadratic_n_s2_m2
     p[P_RDLIN:P_RDLIN + 3] = d.rot_linear_nm_s
     p[P_RDQUAD:P_RDQUAD + 3] = d.rot_quadratic_nm_s2
+    legs = landing_gear(spec)
+    p[P_SKID_K], p[P_SKID_C] = skid_parameters(spec.mass_kg, len(legs))
+    p[P_SKID_MU] = spec.ground.friction
+    p[P_NLEGS] = len(legs)
+    p[P_LEG_REACH] = float(np.max(np.linalg.norm(legs, axis=1)))
+    p[P_LEGS:P_LEGS + legs.size] = legs.ravel()
     rot = np.zeros((spec.n_rotors, N_RCOL))
     for i, r in enumerate(spec.rotors):
         axis = np.asarray(r.thrust_axis, dtype=float)
@@ -168,6 +198,19 @@ def multirotor_derivatives_nb(x: np.ndarray, u: np.ndarray, env: np.ndarray, p: 
     mx += env[ENV_MDIST_X]
     my += env[ENV_MDIST_Y]
     mz += env[ENV_MDIST_Z]
+    # landing gear on the ground
+    if x[X_PD] + p[P_LEG_REACH] > p[P_GROUND_D]:
+        n_legs = int(p[P_NLEGS])
+        legs = p[P_LEGS:P_LEGS + 3 * n_legs].reshape((n_legs, 3))
+        anchors = p[P_ANCHORS:P_ANCHORS + N_ANCHOR * n_legs].reshape((n_legs, N_ANCHOR))
+        f, m, _ = skid_contact_wrench_nb(x, p[P_GROUND_D], legs, n_legs, p[P_SKID_K],
+                                         p[P_SKID_C], p[P_SKID_MU], anchors)
+        fx += f[0]
+        fy += f[1]
+        fz += f[2]
+        mx += m[0]
+        my += m[1]
+        mz += m[2]
     rigid_body_derivatives_nb(x, fx, fy, fz, mx, my, mz, p[P_MASS],
                               p[P_J:P_J + 9], p[P_JINV:P_JINV + 9],
                               out)
@@ -184,6 +227,23 @@ def multirotor_power_nb(x: np.ndarray, env: np.ndarray, p: np.ndarray, rot: np.n
             _, torque = rotor_thrust_torque_nb(rot, i, w, rho_ratio)
             power += torque * w
     return power / p[P_EFF]
+
+
+@njit(cache=True)
+def skid_state_nb(x: np.ndarray, aux: np.ndarray, p: np.ndarray, vd0: float) -> None:
+    """Ground-contact bookkeeping after a step that began with down velocity ``vd0``."""
+    n_legs = int(p[P_NLEGS])
+    anchors = p[P_ANCHORS:P_ANCHORS + N_ANCHOR * n_legs].reshape((n_legs, N_ANCHOR))
+    normal, clearance = 0.0, np.inf
+    if x[X_PD] + p[P_LEG_REACH] > p[P_GROUND_D]:
+        legs = p[P_LEGS:P_LEGS + 3 * n_legs].reshape((n_legs, 3))
+        normal = skid_anchor_update_nb(x, p[P_GROUND_D], legs, n_legs, p[P_SKID_K],
+                                       p[P_SKID_C], p[P_SKID_MU], anchors)
+        clearance = lowest_foot_clearance_nb(x, p[P_GROUND_D], legs, n_legs)
+    else:
+        for i in range(n_legs):
+            anchors[i, A_ON] = 0.0
+    skid_touchdown_nb(x, aux, p, normal, clearance, vd0)
 
 
 @njit(cache=True)
@@ -216,5 +276,6 @@ def multirotor_step_nb(x: np.ndarray, u: np.ndarray, env: np.ndarray, p: np.ndar
             if x[i] < 0.0:
                 x[i] = 0.0
         post_step_nb(x, aux, p, x0, vn0, ve0, vd0, env[ENV_GRAVITY], dt)
+        skid_state_nb(x, aux, p, vd0)
         aux[AUX_POWER_W] = multirotor_power_nb(x, env, p, rot)
         battery_update_nb(batt, aux, env, dt)

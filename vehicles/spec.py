@@ -77,10 +77,19 @@ class DragSpec:
 
 @dataclass(frozen=True)
 class GroundSpec:
-    """Ground contact: touchdowns faster than ``crash_speed_m_s`` (down) count as crashes."""
+    """Ground contact: touchdowns faster than ``crash_speed_m_s`` (down) count as crashes.
+
+    The landing gear is ``legs``: foot positions in body axes (m, FRD, from the CG; the
+    down component is how far below the CG the foot is).  Empty: four feet at 45 deg
+    between the body axes, at ``leg_radius_fraction`` of the rotors' mean distance from
+    the CG and ``leg_depth_fraction`` of that radius below it."""
 
     crash_speed_m_s: float = 3.0
     crash_tilt_deg: float = 60.0
+    legs: tuple[tuple[float, float, float], ...] = ()
+    leg_radius_fraction: float = 0.8
+    leg_depth_fraction: float = 0.35
+    friction: float = 1.0                 # Coulomb coefficient: rubber feet on asphalt or grass
 
 
 @dataclass(frozen=True)

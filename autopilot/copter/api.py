@@ -3,7 +3,7 @@
 estimate and the spool commands."""
 from __future__ import annotations
 
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -15,8 +15,14 @@ class CopterApi(AutopilotApi, Protocol):
     sp: np.ndarray                      # setpoints the fast loop reads (autopilot.layout SP_*)
     targets: Targets
 
+    nav: Any                            # autopilot.ekf.status.NavFilter
+    land_maybe: bool                    # the land detector's land_complete_maybe
+    ekf_check: Any                      # autopilot.copter.ekf_check.EkfCheck
+
     @property
     def hover_thrust(self) -> float: ...
+    @property
+    def ekf_in_use(self) -> bool: ...
 
     def start_flying(self) -> None: ...
     def ground_idle(self) -> None: ...

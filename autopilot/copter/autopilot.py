@@ -19,15 +19,20 @@ import numpy as np
 
 from autopilot.copter.airframe import Airframe
 from autopilot.copter.arming import prearm_failures
-from autopilot.estimator import N_HIST, estimator_init_nb, euler_of_nb
+from autopilot.ekf.filter import MAG_DELAY_S
+from autopilot.ekf.layout import FLAG_ATTITUDE, FLAG_CONST_POS_MODE, FLAG_POS_HORIZ_ABS, FLAG_PRED_POS_HORIZ_ABS
+from autopilot.ekf.status import NavFilter
+from autopilot.estimate import euler_of_nb
+from autopilot.copter.ekf_check import EkfCheck
 from autopilot.copter.failsafe import FailsafeMonitor
 from autopilot.copter.fastloop import fast_loop_nb
 from autopilot.io import BatteryReading, Event, EventKind, GpsReading, PilotInput, Result, Severity
 from autopilot.layout import (G, G_TRUTH, M_BARO_ALT, M_BATT_V, M_DECL, M_DT, M_FLAGS,
-                              M_GPS_LAG, M_GPS_POS, M_GPS_VEL, M_IMU, M_MAG, N_G, N_MS, N_SP,
-                              N_ST, NEW_BARO, NEW_GPS, NEW_MAG, S_ALIGN_T, S_GPS_OK, S_HOVER_THR,
+                              M_GPS_HACC, M_GPS_LAG, M_GPS_POS, M_GPS_SACC, M_GPS_VACC, M_GPS_VEL,
+                              M_IMU, M_MAG, M_MAG_LAG, N_G, N_MS, N_SP, N_ST, NEW_BARO, NEW_GPS, NEW_MAG,
+                              S_ALIGN_T, S_GPS_OK, S_HOVER_THR, S_MOT_LOST,
                               S_INIT, S_LIM_THR_LO, S_MOTOR, S_POS, S_Q, S_THR_OUT, S_TIME,
-                              S_VEL, SP_LANDING, SP_SPOOL, SPOOL_GROUND_IDLE, SPOOL_SHUT_DOWN,
+                              S_VEL, SP_LANDING, SP_SOFTEN, SP_SPOOL, SP_VEL, SPOOL_GROUND_IDLE, SPOOL_SHUT_DOWN,
                               SPOOL_THROTTLE_UNLIMITED)
 from autopilot.location import Location
 from autopilot.mission import Mission, MissionRunner
@@ -38,6 +43,12 @@ from autopilot.copter.targets import Targets
 
 log = logging.getLogger(__name__)
 LAND_DETECT_S = 1.0            # ArduPilot LAND_DETECTOR_TRIGGER_SEC
+LAND_DETECT_MAYBE_S = 0.2      # LAND_DETECTOR_MAYBE_TRIGGER_SEC
+LAND_ACCEL_MAX_M_S2 = 1.0      # LAND_DETECTOR_ACCEL_MAX
+LAND_ACCEL_LPF_HZ = 1.0        # LAND_DETECTOR_ACCEL_LPF_CUTOFF
+LAND_DESCENT_MAX_M_S = 1.0     # descent_rate_low
+LAND_STALL_FRACTION = 0.25     # a landing descending slower than this share of its rate has stopped
+LAND_NEAR_HOME_ALT_M = 1.0     # ... and counts as held up by the ground this near the home height
 TRUTH_EKF_TYPE = 10
 
 
@@ -52,14 +63,15 @@ class Autopilot:
         self.sp = np.zeros(N_SP)
         self.g = np.zeros(N_G)
         self.ms = np.zeros(N_MS)
-        self.hist = np.zeros((N_HIST, 7))
         self.mix = mixer_table(airframe.allocation_matrix)
         self.targets = Targets(self.st, self.sp)
         self.slow_divider = slow_divider
         self._ticks = 0
         self.time_s = 0.0
         self._slow_last_s = 0.0
-        estimator_init_nb(self.st)
+        self.nav = NavFilter(self.text)
+        self.ekf = self.nav.w                  # the filter's workspace, handed to the fast loop
+        self.st[S_MOT_LOST] = -1.0
         self.params.fill_gains(self.g, G)
         self.params.on_change(self._param_changed)
         self._apply_special_params()
@@ -67,6 +79,11 @@ class Autopilot:
         self.armed = False
         self.landed = True
         self._landed_since_s: float | None = None
+        self.land_maybe = False                  # ArduCopter's land_complete_maybe
+        self._contact_since_s: float | None = None
+        self._acc_ef = np.zeros(3)               # estimate's acceleration, 1 Hz low-pass
+        self._vel_prev = np.zeros(3)
+        self._acc_t = 0.0
         self._idle_since_s: float | None = None
         self.origin: Location | None = None
         self.home: Location | None = None
@@ -79,6 +96,7 @@ class Autopilot:
         self._event_listeners: list = []
         self.mission = Mission()
         self.runner = MissionRunner(self)
+        self.ekf_check = EkfCheck(self)
         self.failsafe = FailsafeMonitor(self)
         self.mode_obj = MODE_CLASSES[Mode.STABILIZE](self)
         self.truth_state: np.ndarray | None = None
@@ -93,6 +111,8 @@ class Autopilot:
 
     def _apply_special_params(self) -> None:
         self.g[G_TRUTH] = 1.0 if self.params["AHRS_EKF_TYPE"] == TRUTH_EKF_TYPE else 0.0
+        if hasattr(self, "nav"):
+            self.nav.configure(self.params["EK3_GPS_CHECK"], self.params["EK3_CHECK_SCALE"])
 
     def param_m(self, name: str) -> float:
         """A centimetre parameter in metres (cm/s in m/s, cm/s/s in m/s/s)."""
@@ -130,24 +150,35 @@ class Autopilot:
         self.ms[M_BARO_ALT] = pressure_altitude_m
         self.ms[M_FLAGS] = int(self.ms[M_FLAGS]) | NEW_BARO
 
-    def set_mag(self, field_body, declination_rad: float) -> None:
+    def set_mag(self, field_body, declination_rad: float, lag_s: float = MAG_DELAY_S) -> None:
+        """A compass sample (tesla, body FRD) measured ``lag_s`` ago (default: EKF3's 60 ms
+        assumption for a compass it knows nothing about)."""
         self.ms[M_MAG:M_MAG + 3] = field_body
+        self.ms[M_MAG_LAG] = lag_s
         self.ms[M_DECL] = declination_rad
         self.ms[M_FLAGS] = int(self.ms[M_FLAGS]) | NEW_MAG
 
     def set_gps(self, fix: GpsReading) -> None:
+        """A GPS fix: the filter's GPS checks; once they pass the EKF origin is set here
+        and every fix is handed to the filter in NED from it."""
         self.gps = fix
         if fix.fix_type < 3:
+            return
+        if not self.nav.gps_fix(fix, self.time_s) and self.origin is None:
             return
         here = Location(fix.lat_deg, fix.lon_deg, fix.alt_m)
         if self.origin is None:
             self.origin = here
-            self.text(f"EKF3 IMU0 origin set {fix.lat_deg:.6f} {fix.lon_deg:.6f}")
+            self.nav.set_origin()
         n, e, d = self.origin.offset_ned(here)
-        self.ms[M_GPS_POS:M_GPS_POS + 3] = (n, e, d)
-        self.ms[M_GPS_VEL:M_GPS_VEL + 3] = fix.vel_ned_m_s
-        self.ms[M_GPS_LAG] = fix.lag_s
-        self.ms[M_FLAGS] = int(self.ms[M_FLAGS]) | NEW_GPS
+        ms = self.ms
+        ms[M_GPS_POS:M_GPS_POS + 3] = (n, e, d)
+        ms[M_GPS_VEL:M_GPS_VEL + 3] = fix.vel_ned_m_s
+        ms[M_GPS_LAG] = fix.lag_s
+        ms[M_GPS_HACC] = fix.h_acc_m
+        ms[M_GPS_VACC] = fix.v_acc_m
+        ms[M_GPS_SACC] = fix.speed_acc_m_s
+        ms[M_FLAGS] = int(ms[M_FLAGS]) | NEW_GPS
 
     def set_battery(self, reading: BatteryReading) -> None:
         self.battery = reading
@@ -172,7 +203,7 @@ class Autopilot:
         self.time_s += self.ms[M_DT]
         if self.g[G_TRUTH] and self.truth_state is not None:
             self._write_truth()
-        fast_loop_nb(self.st, self.g, self.sp, self.ms, self.hist, self.mix)
+        fast_loop_nb(self.st, self.g, self.sp, self.ms, self.ekf, self.mix)
         self.ms[M_FLAGS] = 0
         self._after_fast_loop()
         return self.motor_commands
@@ -204,8 +235,14 @@ class Autopilot:
         dt = self.time_s - self._slow_last_s
         self._slow_last_s = self.time_s
         self._update_land_detector()
+        if not self.g[G_TRUTH]:
+            self.nav.set_vehicle_state(self.armed, self.landed, self.time_s)
+            self.nav.drain_events()
+            self._ekf_resets()
+            self.ekf_check.update()
         self.failsafe.update()
         self.sp[SP_LANDING] = 0.0                # a lander sets it again while it descends
+        self.sp[SP_SOFTEN] = 0.0
         if self.armed:
             self.mode_obj.update(dt)
             self._auto_disarm_check()
@@ -241,12 +278,36 @@ class Autopilot:
         return float(self.st[S_HOVER_THR])
 
     @property
+    def ekf_in_use(self) -> bool:
+        """The navigation filter estimates the state (AHRS_EKF_TYPE 3, not the truth)."""
+        return not self.g[G_TRUTH]
+
+    @property
+    def ekf_flags(self) -> int:
+        """MAVLink EKF_STATUS_FLAGS of the estimate (truth mode: all good)."""
+        if self.g[G_TRUTH]:
+            ok = self.st[S_INIT] > 0.0
+            return (0x33F if self.st[S_GPS_OK] > 0.0 else 0x027) if ok else 0x400
+        return self.nav.flags
+
+    @property
     def attitude_ok(self) -> bool:
-        return self.st[S_INIT] > 0.0 and self.st[S_ALIGN_T] > 1.0
+        if self.g[G_TRUTH]:
+            return self.st[S_INIT] > 0.0 and self.st[S_ALIGN_T] > 1.0
+        return bool(self.nav.flags & FLAG_ATTITUDE)
 
     @property
     def position_ok(self) -> bool:
-        return self.attitude_ok and self.st[S_GPS_OK] > 0.0 and self.origin is not None
+        """ArduCopter's ekf_has_absolute_position: disarmed, the EKF has (or predicts)
+        an absolute position; armed, it has one and is not in constant-position mode."""
+        if self.origin is None:
+            return False
+        if self.g[G_TRUTH]:
+            return self.attitude_ok and self.st[S_GPS_OK] > 0.0
+        f = self.nav.flags
+        if not self.armed:
+            return bool(f & (FLAG_POS_HORIZ_ABS | FLAG_PRED_POS_HORIZ_ABS))
+        return bool(f & FLAG_POS_HORIZ_ABS) and not f & FLAG_CONST_POS_MODE
 
     @property
     def altitude_above_home_m(self) -> float:
@@ -264,6 +325,20 @@ class Autopilot:
         n, e, _ = self.origin.offset_ned(loc)
         down = self.home_ned[2] - loc.alt_m if relative_alt else -(loc.alt_m - self.origin.alt_m)
         return np.array([n, e, down])
+
+    def _ekf_resets(self) -> None:
+        """Tell the flight mode about EKF position/height resets since the last slow
+        update (the fast loop has already moved the position controller's target with
+        them, as AC_PosControl's handle_ekf_xy_reset / handle_ekf_z_reset do)."""
+        counts = self.nav.reset_counters()
+        seen = getattr(self, "_resets_seen", counts)
+        self._resets_seen = counts
+        if counts[:2] == seen[:2]:
+            return
+        e = self.nav.e
+        dn, de = (float(v) for v in e["reset_pos_ne"]) if counts[0] != seen[0] else (0.0, 0.0)
+        dd = float(e["reset_pos_d"]) if counts[1] != seen[1] else 0.0
+        self.mode_obj.on_ekf_reset(np.array([dn, de, dd]))
 
     # ------------------------------------------------------------------ arming
     def arm(self, force: bool = False) -> Result:
@@ -365,18 +440,50 @@ class Autopilot:
         self.sp[SP_SPOOL] = SPOOL_GROUND_IDLE
 
     def _update_land_detector(self) -> None:
+        """ArduCopter's land detector (land_detector.cpp): the motors at their lower limit
+        (or the thrust well below hover), the estimate not accelerating (earth-frame
+        acceleration low-passed at 1 Hz within 1 m/s^2) and the descent rate within
+        1 m/s for LAND_DETECT_S: landed.  ``land_maybe`` (land_complete_maybe, on which a
+        landing softens its position control) needs only the first and the last for
+        LAND_DETECT_MAYBE_S: a vehicle rocking on its feet in a gusty wind is not
+        stationary, and must stop leaning into the wind to settle."""
+        v = self.st[S_VEL:S_VEL + 3]
+        dt = self.time_s - self._acc_t
+        if dt > 0.0:
+            k = dt / (dt + 1.0 / (2.0 * math.pi * LAND_ACCEL_LPF_HZ))
+            self._acc_ef += k * ((v - self._vel_prev) / dt - self._acc_ef)
+        self._vel_prev[:] = v
+        self._acc_t = self.time_s
         if not self.armed or self.landed:
-            self._landed_since_s = None
+            self._landed_since_s = self._contact_since_s = None
+            self.land_maybe = False
             return
         low_thrust = self.st[S_LIM_THR_LO] > 0.0 or self.st[S_THR_OUT] < 0.4 * self.st[S_HOVER_THR]
-        # horizontal speed only counts with GPS: without it the estimate drifts
-        still = abs(self.st[S_VEL + 2]) < 0.5 and (
-            not self.position_ok or math.hypot(*self.st[S_VEL:S_VEL + 2]) < 1.0)
-        if low_thrust and still:
+        stationary = float(np.linalg.norm(self._acc_ef)) <= LAND_ACCEL_MAX_M_S2
+        descent_low = abs(v[2]) < LAND_DESCENT_MAX_M_S
+        # ground contact: the thrust at its lower limit without descending -- or, while a
+        # landing descends within LAND_NEAR_HOME_ALT_M of the home height, the descent
+        # stopped with the thrust below hover (the ground holds it up: PX4's ground-contact
+        # test; the height window plays ArduPilot's rangefinder check, so an updraft aloft
+        # is not taken for the ground), which does not wait for the altitude loop to wind
+        # the thrust down to its limit
+        landing_rate = self.sp[SP_VEL + 2] if self.sp[SP_LANDING] != 0.0 else 0.0
+        held_up = (landing_rate > 0.0 and v[2] < LAND_STALL_FRACTION * landing_rate
+                   and self.st[S_THR_OUT] < self.st[S_HOVER_THR]
+                   and abs(self.altitude_above_home_m) < LAND_NEAR_HOME_ALT_M)
+        if (low_thrust or held_up) and descent_low:
+            if self._contact_since_s is None:
+                self._contact_since_s = self.time_s
+            self.land_maybe = self.time_s - self._contact_since_s >= LAND_DETECT_MAYBE_S
+        else:
+            self._contact_since_s = None
+            self.land_maybe = False
+        if low_thrust and stationary and descent_low:
             if self._landed_since_s is None:
                 self._landed_since_s = self.time_s
             elif self.time_s - self._landed_since_s >= LAND_DETECT_S:
                 self.landed = True
+                self.land_maybe = False
                 self._idle_since_s = self.time_s
                 self.emit(EventKind.LANDED, "Landed", Severity.INFO)
                 self.mode_obj.on_landed()

@@ -18,7 +18,7 @@ import math
 import numpy as np
 from numba import njit
 
-from autopilot.estimator import GRAVITY, euler_of_nb
+from autopilot.estimate import GRAVITY, euler_of_nb
 from autopilot.layout import (
     G_ACCEL_R_MAX, G_ACCEL_Y_MAX, G_ACCZ_MAX, G_ANG_RLL_P, G_ANGLE_MAX, G_HOVER_LEARN, G_INPUT_TC,
     G_POSXY_P, G_POSZ_P, G_RAT_RLL_D, G_RAT_RLL_FF, G_RAT_RLL_FLTD, G_RAT_RLL_I, G_RAT_RLL_IMAX,
@@ -27,11 +27,13 @@ from autopilot.layout import (
     S_LEAN_MARGIN, S_LIM_RP, S_LIM_THR_HI, S_LIM_THR_LO, S_LIM_YAW, S_MOT_LOST, S_POS, S_POS_TGT, S_Q, S_RATE_DF,
     S_RATE_EPREV, S_RATE_I, S_RATE_TGT, S_SH_EUL, S_SH_RATE, S_THRUST, S_TIME, S_TORQUE, S_VEL,
     S_VEL_DF, S_VEL_EPREV, S_VEL_I, S_VEL_TGT, SP_ACC, SP_ACCEL_XY, SP_POS, SP_SPEED_DN, SP_SPEED_UP, SP_SPEED_XY,
-    SP_LANDING, SP_T, SP_THROTTLE, SP_VEL, V_ALTITUDE, V_CLIMB_RATE, YAW_RATE)
+    SP_LANDING, SP_SOFTEN, SP_T, SP_THROTTLE, SP_VEL, V_ALTITUDE, V_CLIMB_RATE, YAW_RATE)
 
 LEAN_THRUST_FRACTION = 0.8      # AC_ATTITUDE_CONTROL_ANGLE_LIMIT_THROTTLE_MAX
 LEAN_LIMIT_TC_S = 1.0           # AC_ATTITUDE_CONTROL_ANGLE_LIMIT_TC_DEFAULT
 HOVER_LEARN_TILT_RAD = math.radians(5.0)   # hover thrust learnt only this close to level
+SOFTEN_RELAX_TC_S = 0.16        # POSCONTROL_RELAX_TC: integrator relaxed when landing
+TOUCHDOWN_UNLOAD_S = 1.0        # after touchdown the thrust winds down to none in this long
 
 
 @njit(cache=True)
@@ -262,6 +264,11 @@ def position_z_nb(st: np.ndarray, g: np.ndarray, sp: np.ndarray, v_mode: int, dt
     saturated = st[S_LIM_THR_HI] if step < 0.0 else (0.0 if sp[SP_LANDING] != 0.0 else st[S_LIM_THR_LO])
     if saturated == 0.0 or step * integ < 0.0:
         integ += step
+    if sp[SP_SOFTEN] != 0.0:
+        # on its feet: unload the gear -- the demand winds down to no thrust within
+        # TOUCHDOWN_UNLOAD_S (ArduPilot's accel-loop integrator reaches the motors' lower
+        # limit a second or two after touchdown), so the land detector can see it landed
+        integ = max(integ, 0.0) + GRAVITY * dt / TOUCHDOWN_UNLOAD_S
     imax = g[G_VELZ_IMAX]
     integ = max(-imax, min(imax, integ))
     st[S_VEL_I + 2] = integ

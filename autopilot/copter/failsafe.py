@@ -154,7 +154,7 @@ class FailsafeMonitor:
     def _check_ekf(self, t: float) -> None:
         ap = self.ap
         needs = ap.mode_obj.requires_position and not ap.landed
-        if needs and not ap.position_ok:
+        if needs and (not ap.position_ok or ap.ekf_check.failing):
             if self._ekf_bad_since is None:
                 self._ekf_bad_since = t
             if t - self._ekf_bad_since >= EKF_LOSS_S and not self.ekf_active and ap.params["FS_EKF_ACTION"]:

@@ -11,15 +11,16 @@ import math
 import numpy as np
 from numba import njit
 
-from autopilot.copter.control import (attitude_control_nb, position_xy_nb, position_z_nb,
+from autopilot.copter.control import (SOFTEN_RELAX_TC_S, attitude_control_nb, position_xy_nb, position_z_nb,
                                rate_control_nb)
-from autopilot.estimator import estimator_update_nb, euler_of_nb
+from autopilot.ekf.filter import ekf_update_nb, write_estimate_nb
+from autopilot.estimate import euler_of_nb
 from autopilot.layout import (G_GYRO_FILTER, G_THR_MIX_MIN, G_TRUTH, H_POSITION, H_QUATERNION,
                               H_VELOCITY, M_BATT_V, M_DT, M_IMU, S_BG, S_EUL_TGT, S_GYROF,
                               S_RATE_DF, S_RATE_EPREV,
                               S_RATE_I, S_SH_EUL, S_SH_RATE, S_THRUST, S_TORQUE, S_VEL_I,
-                              S_VOLT_F, SP_H_MODE, SP_PITCH, SP_Q, SP_RESET, SP_ROLL, SP_SPOOL,
-                              SP_LANDING, SP_V_MODE, SP_YAW, SP_YAW_MODE, SP_YAW_RATE,
+                              S_VOLT_F, S_POS_TGT, S_RESETS_XY, S_RESETS_Z, SP_POS, SP_H_MODE, SP_PITCH, SP_Q, SP_RESET, SP_ROLL, SP_SPOOL,
+                              SP_LANDING, SP_SOFTEN, SP_V_MODE, SP_YAW, SP_YAW_MODE, SP_YAW_RATE,
                               SPOOL_THROTTLE_UNLIMITED)
 from autopilot.copter.mixer import mix_nb
 
@@ -41,15 +42,35 @@ def reset_controllers_nb(st: np.ndarray) -> None:
 
 
 @njit(cache=True)
+def follow_ekf_resets_nb(st: np.ndarray, sp: np.ndarray, ekf: np.ndarray) -> None:
+    """Move the position targets with an EKF position or height reset, so the vehicle
+    does not fly the jump (AC_PosControl handle_ekf_xy_reset / handle_ekf_z_reset); the
+    flight mode hears of it at its next update (Autopilot._ekf_resets)."""
+    e = ekf[0]
+    if st[S_RESETS_XY] != e.n_reset_pos:
+        st[S_RESETS_XY] = e.n_reset_pos
+        for i in range(2):
+            sp[SP_POS + i] += e.reset_pos_ne[i]
+            st[S_POS_TGT + i] += e.reset_pos_ne[i]
+    if st[S_RESETS_Z] != e.n_reset_hgt:
+        st[S_RESETS_Z] = e.n_reset_hgt
+        sp[SP_POS + 2] += e.reset_pos_d
+        st[S_POS_TGT + 2] += e.reset_pos_d
+
+
+@njit(cache=True)
 def fast_loop_nb(st: np.ndarray, g: np.ndarray, sp: np.ndarray, ms: np.ndarray,
-                 hist: np.ndarray, mix: np.ndarray) -> None:
-    """One autopilot tick on the IMU sample in ``ms`` (see autopilot.layout)."""
+                 ekf: np.ndarray, mix: np.ndarray) -> None:
+    """One autopilot tick on the IMU sample in ``ms`` (see autopilot.layout); ``ekf``:
+    the navigation filter's workspace (autopilot.ekf.layout)."""
     dt = ms[M_DT]
     if st[S_VOLT_F] <= 0.0:
         st[S_VOLT_F] = ms[M_BATT_V]
     st[S_VOLT_F] += (ms[M_BATT_V] - st[S_VOLT_F]) * min(1.0, dt / 0.5)
     if g[G_TRUTH] == 0.0:
-        estimator_update_nb(st, g, ms, hist)
+        ekf_update_nb(ekf, g, ms)
+        write_estimate_nb(ekf, st)
+        follow_ekf_resets_nb(st, sp, ekf)
     fc = g[G_GYRO_FILTER]
     alpha = 1.0 if fc <= 0.0 else dt / (dt + 1.0 / (2.0 * math.pi * fc))
     for a in range(3):
@@ -62,6 +83,12 @@ def fast_loop_nb(st: np.ndarray, g: np.ndarray, sp: np.ndarray, ms: np.ndarray,
         mix_nb(st, g, mix, 0.0, 0.0, 0.0, 0.0, spool, dt)
         return
     h_mode = int(sp[SP_H_MODE])
+    if sp[SP_SOFTEN] != 0.0:
+        # touched down: the horizontal velocity integrator lets go of the wind
+        # (AC_PosControl::soften_for_landing, POSCONTROL_RELAX_TC)
+        k = dt / (dt + SOFTEN_RELAX_TC_S)
+        for a in range(2):
+            st[S_VEL_I + a] -= k * st[S_VEL_I + a]
     if h_mode == H_POSITION or h_mode == H_VELOCITY:
         roll_t, pitch_t = position_xy_nb(st, g, sp, h_mode, dt)
     elif h_mode == H_QUATERNION:

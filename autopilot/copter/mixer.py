@@ -32,6 +32,7 @@ from autopilot.layout import (G_BAT_VOLT_MAX, G_SPIN_ARM, G_SPIN_MAX, G_SPIN_MIN
 MIX_ROLL, MIX_PITCH, MIX_YAW, MIX_THROTTLE = 0, 1, 2, 3
 MOTOR_OUT_YAW_WEIGHT = 0.0   # how hard the motor-out allocation avoids yaw torque (spin)
 LOST_FILTER_S = 0.5      # filter on motor demands for lost-motor detection (ArduPilot's)
+LOST_MIN_THRUST_SUM = 0.1  # ... which needs the filtered thrusts to sum above this (rpyt_sum > 0.1)
 
 
 def mixer_factors(allocation: np.ndarray) -> np.ndarray:
@@ -141,7 +142,7 @@ def _detect_lost_motor_nb(st: np.ndarray, n: int, dt: float) -> None:
         total += st[S_MOTOR_F + i]
         if st[S_MOTOR_F + i] > top:
             top, top_i = st[S_MOTOR_F + i], i
-    if n < 6 or total <= 0.0:
+    if n < 6 or total <= LOST_MIN_THRUST_SUM:
         return
     if top * n / total >= 1.5:
         st[S_MOT_LOST] = top_i
@@ -169,8 +170,8 @@ def mix_nb(st: np.ndarray, g: np.ndarray, mix_all: np.ndarray, thrust: float, ro
         st[S_LIM_THR_LO] = 1.0
         st[S_THR_OUT] = 0.0
         st[S_MOT_LOST] = -1.0
-        for i in range(n):
-            st[S_MOTOR_F + i] = 0.0
+        for i in range(n):          # the loss monitor's filter follows the idle output too
+            st[S_MOTOR_F + i] = level * level
         return
     vmax = g[G_BAT_VOLT_MAX]
     volt = st[S_VOLT_F]

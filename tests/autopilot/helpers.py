@@ -12,7 +12,7 @@ from sitl.simulation import Simulation
 def airborne(vehicle: str = "quad-x", alt_m: float = 10.0, settle_s: float = 8.0, **kw) -> Simulation:
     """A simulation hovering at ``alt_m`` in GUIDED after a takeoff."""
     sim = Simulation(vehicle=vehicle, **kw)
-    assert sim.wait_ready(30.0), "autopilot never got a position estimate"
+    assert sim.wait_ready(60.0), "autopilot never got a position estimate"
     ap = sim.autopilot
     assert ap.set_mode(Mode.GUIDED).ok
     result = ap.arm()

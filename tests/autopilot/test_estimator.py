@@ -1,20 +1,19 @@
-"""The estimator against the simulator's truth in flight, its health flags, and the
-SITL-truth mode (AHRS_EKF_TYPE = 10)."""
+"""The navigation filter against the simulator's truth in flight, its health flags, and
+the SITL-truth mode (AHRS_EKF_TYPE = 10)."""
 import numpy as np
 import pytest
 
 from autopilot import Mode
-from autopilot.copter.arming import TILT_ERR_MAX
-from autopilot.estimator import GPS_TIMEOUT_S
-from autopilot.layout import S_GPS_INNOV, S_GPS_OK, S_TILT_ERR
+from autopilot.ekf.aiding import POS_RETRY_NO_VEL_S
+from autopilot.layout import S_GPS_INNOV, S_GPS_OK, S_POS_TR, S_VEL_TR
 from sitl.simulation import Simulation
 
 from tests.autopilot.helpers import airborne, record
 
 # Error budget of the default sensors (vehicles/sensors): GPS position wander 0.15 m (1
 # sigma) + 5 cm white, so 0.6 m is 4 sigma horizontally; barometer drift 0.2 m (1 sigma)
-# vertically; velocity from GPS Doppler (0.04 m/s) and the IMU; attitude from the
-# accelerometer/compass filter, a degree or two off while accelerating hard.
+# vertically; velocity from GPS Doppler (0.04 m/s) and the IMU; attitude from the filter,
+# observable through the GPS velocity while accelerating.
 POS_ERR_H_M, POS_ERR_V_M, VEL_ERR_M_S = 0.6, 0.6, 0.25
 TILT_ERR_DEG, YAW_ERR_DEG = 2.5, 4.0
 
@@ -40,7 +39,7 @@ def test_estimate_tracks_truth_through_a_fast_leg(name):
         att = np.array(ap.euler) - ac.euler
         rows.append(np.concatenate([ap.position_ned - sim.truth_relative_to_autopilot(),
                                     ap.velocity_ned - ac.velocity_ned, np.degrees(_wrap(att)),
-                                    [ap.st[S_TILT_ERR], ap.st[S_GPS_INNOV], ap.position_ok,
+                                    [max(ap.st[S_VEL_TR], ap.st[S_POS_TR]), ap.st[S_GPS_INNOV], ap.position_ok,
                                      np.linalg.norm(ac.velocity_ned)]]))
     r = np.array(rows)
     assert r[:, 12].max() > 9.0                                      # it did fly fast
@@ -50,13 +49,17 @@ def test_estimate_tracks_truth_through_a_fast_leg(name):
     assert np.abs(r[:, 6:8]).max() < TILT_ERR_DEG
     assert np.abs(r[:, 8]).max() < YAW_ERR_DEG
     assert r[:, 11].all()                                            # position_ok all along
-    assert r[:, 9].max() < TILT_ERR_MAX                              # attitude consistent
-    assert r[:, 10].max() < ap.params["EK3_POS_I_GATE"] / 100.0      # no fix near the gate
+    assert r[:, 9].max() < 0.5           # GPS consistent with the filter: test ratios well inside
+    assert r[:, 10].max() < 0.7          # normalised innovation (1 = at the 5-sigma gate)
     # and it arrived where it was sent: the truth within the error budget of the target
     assert np.linalg.norm(sim.truth_relative_to_autopilot()[0:2] - target[0:2]) < POS_ERR_H_M
 
 
 def test_health_flags_follow_gps_loss_and_recovery():
+    """EKF3's timeline: with the GPS gone the filter dead-reckons; the absolute position
+    flag (position_ok) stays POS_RETRY_NO_VEL_S (7 s, no GPS velocity either) after the
+    last fused fix and then drops, the attitude stays good; GPS back, the position is
+    reset to it and position modes work again."""
     sim = airborne("quad-x", alt_m=10.0, seed=36)
     ap = sim.autopilot
     sim.pilot.throttle = 0.5
@@ -64,11 +67,11 @@ def test_health_flags_follow_gps_loss_and_recovery():
     assert ap.position_ok and ap.st[S_GPS_OK] == 1.0
     sim.aircraft.sensors.gps.enabled = False
     t_off = sim.time_s
-    assert sim.run_until(lambda s: not s.autopilot.position_ok, 2.0)
+    assert sim.run_until(lambda s: not s.autopilot.position_ok, 12.0)
     lag = sim.aircraft.sensors.gps.spec.lag_s
-    # the last good fix was measured at the switch-off and arrives one lag later; the
-    # flag drops GPS_TIMEOUT_S after that
-    assert t_off + GPS_TIMEOUT_S - 0.05 <= sim.time_s <= t_off + lag + GPS_TIMEOUT_S + 0.15
+    # the last good fix was measured at the switch-off, arrives one lag later and is
+    # fused on the filter's delayed horizon; the flag drops POS_RETRY_NO_VEL_S after it
+    assert t_off + POS_RETRY_NO_VEL_S - 0.2 <= sim.time_s <= t_off + lag + POS_RETRY_NO_VEL_S + 0.5
     assert ap.st[S_GPS_OK] == 0.0 and ap.attitude_ok          # attitude needs no GPS
     assert not ap.set_mode(Mode.LOITER).ok                    # position modes refused
     sim.aircraft.sensors.gps.enabled = True
@@ -82,7 +85,7 @@ def test_truth_mode_estimate_is_the_simulators_state():
     good, and with no sensor error in the loop a windless hover holds to 1 mm."""
     sim = Simulation(vehicle="quad-x", seed=35, params={"AHRS_EKF_TYPE": 10})
     ap = sim.autopilot
-    assert sim.wait_ready(30.0)
+    assert sim.wait_ready(60.0)
     assert ap.attitude_ok and ap.position_ok
     assert ap.set_mode(Mode.GUIDED).ok and ap.arm().ok and ap.takeoff(10.0).ok
     worst = 0.0

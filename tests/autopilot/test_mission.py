@@ -149,7 +149,7 @@ def test_mission_with_relative_set_home_flies_on_and_rtl_lands_at_new_home():
     sim = Simulation(vehicle="quad-x", seed=21)
     ap = sim.autopilot
     ap.mission.replace(items)
-    assert sim.wait_ready(30.0)
+    assert sim.wait_ready(60.0)
     assert ap.set_mode(Mode.GUIDED).ok and ap.arm().ok
     home0 = ap.home
     assert ap.set_mode(Mode.AUTO).ok
@@ -191,7 +191,7 @@ def _fly_auto(items: list[MissionItem], seconds: float, seed: int = 41):
     sim = Simulation(vehicle="quad-x", seed=seed)
     ap = sim.autopilot
     ap.mission.replace(items)
-    assert sim.wait_ready(30.0)
+    assert sim.wait_ready(60.0)
     assert ap.set_mode(Mode.GUIDED).ok and ap.arm().ok and ap.set_mode(Mode.AUTO).ok
     events, t, pos, vel = [], [], [], []
     end = sim.time_s + seconds

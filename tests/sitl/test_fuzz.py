@@ -215,9 +215,15 @@ def test_fuzz_loop_survives_and_still_answers(caplog):
         fuzz = Fuzzer(np.random.default_rng(SEED), list(server.store.names))
         sent, heartbeats_during, flights, highest = 0, 0, 0, 0.0
         start = time.monotonic()
-        end = start + FUZZ_S
+        end = start + 60.0
+        ready = False
         while time.monotonic() < end:
-            if time.monotonic() > start + flights * FLY_EVERY_S:
+            if not ready and server.sim.autopilot.position_ok:
+                # fuzzed while the filter aligned (~30 s of vehicle time); now FUZZ_S more
+                # with a vehicle that can fly, however slow the machine made the boot
+                ready, start = True, time.monotonic()
+                end = start + FUZZ_S
+            if ready and time.monotonic() > start + flights * FLY_EVERY_S:
                 listener.fly()           # get airborne again, so the flight-time handlers see fuzz too
                 flights += 1
             for _ in range(20):
@@ -226,6 +232,7 @@ def test_fuzz_loop_survives_and_still_answers(caplog):
             heartbeats_during += sum(m.get_type() == "HEARTBEAT" for m in listener.drain())
             highest = max(highest, server.sim.autopilot.altitude_above_home_m)
             time.sleep(0.002)
+        assert ready, "the vehicle never got a position estimate under fuzz"
         assert highest > 2.0, "the vehicle never flew: the flight-time handlers were not fuzzed"
         # the loop is alive, without a handler error or traceback
         assert sitl.thread.is_alive() and sitl.error is None

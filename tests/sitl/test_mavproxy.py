@@ -116,9 +116,18 @@ def test_mavproxy_guided_takeoff_then_auto_mission(tmp_path):
             assert re.search(r"Received (\d+) parameters", line), line
             assert int(re.search(r"Received (\d+)", line).group(1)) == len(sitl.server.store.names)
 
-            mark = len(mp.lines)
-            mp.send("mode GUIDED")
-            mp.since(mark, "DO_SET_MODE: ACCEPTED", 30)
+            # GUIDED needs a position estimate: refused (as ArduCopter refuses it) until the
+            # EKF has aligned and uses the GPS, ~30 s of vehicle time after boot
+            deadline = time.monotonic() + 60
+            while True:
+                mark = len(mp.lines)
+                mp.send("mode GUIDED")
+                try:
+                    mp.since(mark, "DO_SET_MODE: ACCEPTED", 3)
+                    break
+                except AssertionError:
+                    if time.monotonic() > deadline:
+                        raise
             mp.since(mark, "AP: Mode GUIDED", 10)
 
             # pre-arm checks need the EKF aligned with GPS; MAVProxy prints the refusals

@@ -139,14 +139,15 @@ class Harness:
         return self.one("COMMAND_ACK", lambda m: m.command == command)
 
     def ready(self) -> "Harness":
-        """Run until the EKF has a position and home is set (what arming needs)."""
-        for _ in range(200):
+        """Run until the EKF has a position and home is set (what arming needs): EKF3
+        waits 10 s of good GPS and a learnt gyro bias, ~30 s from boot."""
+        for _ in range(600):
             if self.ap.position_ok and self.ap.home is not None:
                 self.run(0.5)
                 self.clear()
                 return self
             self.run(0.1)
-        raise AssertionError("no position estimate after 20 s")
+        raise AssertionError("no position estimate after 60 s")
 
     def flying(self, alt_m: float = 10.0) -> "Harness":
         self.ready()

@@ -30,7 +30,7 @@ def hold_once(vehicle: str, seed: int, seconds: float, params: dict[str, float])
     """Largest true excursion (m) from the start of a ``seconds`` hover for one seed."""
     sim = Simulation(vehicle=vehicle, seed=seed, params=dict(params))
     ap = sim.autopilot
-    if not sim.wait_ready(30.0):
+    if not sim.wait_ready(60.0):
         raise RuntimeError(f"seed {seed}: no position estimate within 30 s")
     ap.set_mode(Mode.GUIDED)
     result = ap.arm()

@@ -32,8 +32,15 @@ def dipole_field_ned_t(home: GeoPoint) -> np.ndarray:
 
 @dataclass(frozen=True)
 class MagSpec:
+    """Magnetometer: the field in body axes plus white noise, sampled from the state of
+    the moment it is read (no latency, as ArduPilot SITL's SIM_MAG_DELAY 0).  ``lag_s``
+    is the latency it reports to the autopilot, whose navigation filter time-aligns the
+    sample with it (ArduPilot's EKF3 assumes 60 ms for any compass; against an
+    undelayed one that turns the heading of a vehicle spinning at 5 rad/s by 17 deg)."""
+
     noise_t: float = 0.3e-6          # 3 mGauss RMS
     field_ned_t: tuple[float, float, float] | None = None
+    lag_s: float = 0.0
 
 
 class Mag:

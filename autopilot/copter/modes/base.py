@@ -72,6 +72,15 @@ class FlightMode:
     def on_landed(self) -> None:
         """The land detector fired while this mode flew."""
 
+    def on_ekf_reset(self, delta_ned: np.ndarray) -> None:
+        """The estimate jumped by ``delta_ned`` (m, an EKF position/height reset).  A
+        point held where the vehicle is moves with it, so the vehicle stays where it is
+        (as ArduPilot's position controller shifts its target); places -- waypoints,
+        home, a commanded target -- stay where they are.  Here: a landing's hold point."""
+        lander = getattr(self, "lander", None)
+        if lander is not None:
+            lander.target_ne = lander.target_ne + delta_ned[0:2]
+
     def change_speed(self, speed_type: float, speed_m_s: float) -> None:
         """DO_CHANGE_SPEED / MAV_CMD_DO_CHANGE_SPEED (only navigation modes act on it)."""
 

@@ -135,6 +135,10 @@ class Guided(FlightMode):
         elif self._yaw_rate != 0.0:
             self.t.yaw(None, self._yaw_rate)
 
+    def on_ekf_reset(self, delta_ned: np.ndarray) -> None:
+        super().on_ekf_reset(delta_ned)
+        self._hold = self._hold + delta_ned          # holding still, not a commanded place
+
     def update_disarmed(self, dt: float) -> None:
         super().update_disarmed(dt)
         self._hold = self.ap.position_ned

@@ -6,10 +6,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from autopilot.layout import SP_LANDING
+from autopilot.layout import SP_LANDING, SP_SOFTEN
 
 if TYPE_CHECKING:
     from autopilot.copter.modes.base import FlightMode
+
+
+BOUNCE_CLIMB_M_S = 0.5          # climbing faster than this after a touchdown: airborne again
 
 
 class Lander:
@@ -20,6 +23,7 @@ class Lander:
                           else mode.stopping_point()[0:2])
         self.yaw = ap.euler[2]
         self.done = False
+        self.touched = False        # touched down (maybe): level on its feet until landed
 
     def update(self, dt: float) -> None:
         mode = self.mode
@@ -29,7 +33,18 @@ class Lander:
             return
         mode.nav_limits()
         rate = mode.land_rate()
-        if ap.position_ok:
+        if ap.land_maybe:
+            self.touched = True
+        elif self.touched and ap.velocity_ned[2] < -BOUNCE_CLIMB_M_S:
+            self.touched = False              # it left the ground again: fly the landing
+        if self.touched:
+            # on its feet: level, the horizontal integrators let go of the wind (PX4 on
+            # ground contact; ArduPilot's soften_for_landing), so a vehicle that touched
+            # down leaning into the wind settles instead of balancing on two feet
+            self.target_ne = ap.position_ned[0:2]
+            mode.t.angles(0.0, 0.0)
+            ap.sp[SP_SOFTEN] = 1.0
+        elif ap.position_ok:
             mode.t.horizontal_position(self.target_ne)
         else:
             mode.t.angles(0.0, 0.0)

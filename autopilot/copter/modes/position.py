@@ -46,6 +46,9 @@ class Loiter(FlightMode):
         else:
             self.t.yaw(self._yaw)
 
+    def on_ekf_reset(self, delta_ned: np.ndarray) -> None:
+        self._target = self._target + delta_ned
+
 
 class Brake(FlightMode):
     number = Mode.BRAKE
@@ -74,3 +77,7 @@ class Brake(FlightMode):
                 return
             self._hold = ap.position_ned
         self.t.position(self._hold)
+
+    def on_ekf_reset(self, delta_ned: np.ndarray) -> None:
+        if self._hold is not None:
+            self._hold = self._hold + delta_ned

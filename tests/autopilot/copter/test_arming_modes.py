@@ -22,7 +22,7 @@ def test_prearm_refuses_without_gps_fix_then_arms_with_one():
     texts = [e.text for e in ap.pop_events()]
     assert any(t.startswith("PreArm: GPS") for t in texts)
     sim.aircraft.sensors.gps.enabled = True
-    assert sim.wait_ready(20.0)
+    assert sim.wait_ready(45.0)
     result = ap.arm()
     assert result.ok, result.reason
     assert ap.armed
@@ -114,7 +114,7 @@ def test_prearm_refuses_a_depleted_battery_with_its_voltage_then_arms_charged():
     set, is the minimum instead; a charged pack arms."""
     sim = Simulation(vehicle="quad-x", seed=1)
     sim.aircraft.aux[AUX_BATT_SOC] = 0.02
-    assert sim.wait_ready(30.0)
+    assert sim.wait_ready(60.0)
     sim.run_for(0.5)                                    # battery monitor at 10 Hz
     ap = sim.autopilot
     assert ap.set_mode(Mode.GUIDED).ok

@@ -64,12 +64,17 @@ def test_rc_loss_triggers_rtl():
 
 
 def test_gps_loss_in_loiter_lands():
+    """As ArduCopter with EKF3: the filter dead-reckons for 7 s (no GPS velocity either)
+    before it gives up its absolute position, and the EKF check takes a second more to
+    declare the failsafe: LAND about 8 s after the GPS went."""
     sim = airborne("quad-x", alt_m=10.0, seed=8)
     ap = sim.autopilot
     sim.pilot.throttle = 0.5
     assert ap.set_mode(Mode.LOITER).ok
     sim.run_for(2.0)
     sim.aircraft.sensors.gps.enabled = False
-    assert sim.run_until(lambda s: s.autopilot.mode == Mode.LAND, 5.0)
+    t0 = sim.time_s
+    assert sim.run_until(lambda s: s.autopilot.mode == Mode.LAND, 10.0)
+    assert 7.0 <= sim.time_s - t0 <= 9.0
     assert sim.run_until(lambda s: not s.autopilot.armed, 60.0)
     assert not sim.aircraft.crashed

@@ -46,26 +46,39 @@ def test_altitude_step_5_m(name):
     assert m["final_error"] < 0.1, m
 
 
-HOVER_CASES = [("quad-x", seed) for seed in range(12)] + [(name, 5) for name in FLOWN[1:]]
-
-
-@pytest.mark.parametrize("name,seed", HOVER_CASES)
-def test_hover_holds_position(name, seed):
-    """No wind: the true position stays within 0.2 m of where the hover started (20 s).
-
-    What moves the vehicle is the estimate's low-frequency error, i.e. the sensors: the
-    GPS Doppler-velocity noise integrated into position, the GPS position wander and the
-    barometer's drift (the controller holds the estimate to a few cm).  The result
-    depends on the noise realisation, hence a seed sweep; the frames give nearly the
-    same figure for the same seed.  Over seeds 0-59 of quad-x the 20 s wander has mean
-    0.14 m; 4 of the 60 exceed 0.2 m (to 0.25 m) -- the sensor noise floor, not a loop
-    fault (it was 14 of 60, mean 0.17 m, before the GPS position noise was modelled as
-    the slow wander it is).  ``python -m tools.flights.hover_hold --seeds 60`` measures it."""
+def _hover_wander(name: str, seed: int) -> float:
+    """Largest distance of the true position from where a 20 s GUIDED hover started, m
+    (the attitude staying within 5 deg of level all along)."""
     sim = airborne(name, seed=seed)
     p0 = sim.aircraft.position_ned
     _, pos, eul = record(sim, 20.0, every=4)
-    assert np.max(np.linalg.norm(pos - p0, axis=1)) < 0.2
     assert np.max(np.abs(eul[:, :2])) < math.radians(5.0)
+    return float(np.max(np.linalg.norm(pos - p0, axis=1)))
+
+
+def test_hover_holds_position_over_seeds():
+    """No wind: the true position stays near where the hover started (20 s), as a
+    distribution over seeds.
+
+    What moves the vehicle is the estimate's low-frequency error, i.e. the sensors: the
+    GPS position wander (0.15 m, 120 s Gauss-Markov: ~0.08 m per axis in 20 s), the
+    Doppler-velocity noise the filter integrates and the barometer's drift (the
+    controller holds the estimate to a few cm).  With ArduPilot's EKF3 and its default
+    noise parameters, over seeds 0-59 of quad-x the 20 s wander has mean 0.154 m, 49 of
+    60 within 0.2 m, the largest 0.27 m (``python -m tools.flights.hover_hold --seeds 60``;
+    the filter it replaced, tuned to these sensors, gave 0.140 m, 56 of 60, 0.25 m).
+    Seeds 0-11 here (bounds from that distribution, not from these seeds): mean under
+    0.18 m, at most four beyond 0.2 m, none beyond 0.3 m."""
+    wander = np.array([_hover_wander("quad-x", seed) for seed in range(12)])
+    assert wander.mean() < 0.18, wander
+    assert np.sum(wander > 0.2) <= 4, wander
+    assert wander.max() < 0.3, wander
+
+
+@pytest.mark.parametrize("name", FLOWN[1:])
+def test_hover_holds_position(name):
+    """The other frames, one seed: within 0.2 m of where the hover started (20 s)."""
+    assert _hover_wander(name, 5) < 0.2
 
 
 @pytest.mark.parametrize("name", FLOWN)

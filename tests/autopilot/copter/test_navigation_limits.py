@@ -14,7 +14,7 @@ import pytest
 
 from autopilot.copter.control import (HOVER_LEARN_TILT_RAD, LEAN_LIMIT_TC_S, LEAN_THRUST_FRACTION,
                                _update_lean_limit, position_xy_nb, position_z_nb)
-from autopilot.estimator import GRAVITY
+from autopilot.estimate import GRAVITY
 from autopilot.layout import (G_ACCZ_MAX, G_ANGLE_MAX, G_HOVER_LEARN, G_POSXY_P, G_POSZ_P,
                               G_VELXY_P, G_VELZ_I, G_VELZ_IMAX, G_VELZ_P, H_VELOCITY, N_G, N_SP,
                               N_ST, S_ACC_TGT, S_HOVER_THR, S_LEAN_MARGIN, S_POS, S_Q, S_VEL, S_VEL_I,
@@ -158,7 +158,7 @@ def test_landing_runs_the_mixer_at_throttle_mix_min():
     T (1 - MOT_THR_MIX_MIN) + hover MOT_THR_MIX_MIN for attitude meanwhile; it lands."""
     from autopilot import Mode
     from autopilot.layout import S_EUL_TGT, S_THR_OUT, S_THRUST, SP_LANDING
-    from autopilot.estimator import euler_of_nb
+    from autopilot.estimate import euler_of_nb
     from tests.autopilot.helpers import airborne
     sim = airborne("quad-x", seed=2, wind=WindSpec(8.0, 90.0))
     ap = sim.autopilot

@@ -79,7 +79,10 @@ def test_recorded_values_are_what_the_loop_had(scripted):
     assert np.allclose(truth["euler_rad"], scripted.euler, atol=1e-12)
     est = log.table("/estimator")
     ok = np.isfinite(est["position_error_ned_m"][:, 0])
-    assert ok.mean() > 0.9
+    # a position estimate from when the filter starts using the GPS (EKF3: ~30 s after
+    # boot, its 10 s of GPS checks and gyro-bias learning) to the end, without a gap
+    first = int(np.argmax(ok))
+    assert ok[first:].all() and est["t_us"][first] * 1e-6 < 35.0
     assert np.abs(est["position_error_ned_m"][ok]).max() < 3.0     # a GPS-aided estimate
     q = truth["quaternion"]
     assert np.allclose(np.linalg.norm(q, axis=1), 1.0, atol=1e-9)

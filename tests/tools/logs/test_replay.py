@@ -152,9 +152,14 @@ def test_resim_comparison_finds_a_different_flight(square_log):
     log = FlightLog(square_log)
     cfg = recording_config(log)
     cfg["sim_config"]["seed"] += 1                       # another noise realisation
-    result = compare_truth(log.table("/truth"), resimulate_fly(cfg))
+    truth = log.table("/truth")
+    result = compare_truth(truth, resimulate_fly(cfg))
     assert not result.match
-    assert result.first_mismatch_s is not None and result.first_mismatch_s < 5.0
+    # both wait on the ground for the filter to align (the same truth); the flights part
+    # within seconds of the motors starting
+    moved = np.abs(truth["position_ned_m"] - truth["position_ned_m"][0]).max(axis=1) > 0.01
+    t_takeoff_s = truth["t_us"][np.argmax(moved)] * 1e-6
+    assert result.first_mismatch_s is not None and result.first_mismatch_s < t_takeoff_s + 5.0
     assert result.max_position_error_m > 0.01
     assert "does NOT match" in result.describe()
     same = compare_truth(log.table("/truth"), [log.table("/truth")[:100], log.table("/truth")[100:]])

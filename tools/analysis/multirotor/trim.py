@@ -21,13 +21,14 @@ from scipy.optimize import least_squares
 from skyloop.errors import TrimError
 from vehicles.atmosphere import RHO0_KG_M3
 from vehicles.geodesy import DEFAULT_HOME
-from vehicles.layout import ENV_GRAVITY, ENV_RHO, ENV_VOLT, N_RIGID
+from vehicles.layout import ENV_GRAVITY, ENV_RHO, ENV_VOLT, N_RIGID, X_PD
 from vehicles.model import MultirotorModel
 from vehicles.multirotor import P_VNOM, R_KA, R_KB, R_SCALE, R_WMAX, rotor_thrust_torque_nb
 from vehicles.rotation import euler_to_quat
 
 MAX_ITERATIONS = 50
 RESIDUAL_TOL = 1e-13          # on accelerations, relative to g
+TRIM_DOWN_M = -10.0          # the trimmed state hovers 10 m above the ground (free air)
 
 
 @dataclass(frozen=True)
@@ -96,6 +97,7 @@ class HoverTrim:
 def _state(model: MultirotorModel, speeds: np.ndarray, roll: float, pitch: float,
            yaw: float) -> np.ndarray:
     x = np.zeros(model.n_states)
+    x[X_PD] = TRIM_DOWN_M                 # in free air, clear of the ground
     x[6:10] = euler_to_quat(roll, pitch, yaw)
     x[N_RIGID:] = speeds
     return x
