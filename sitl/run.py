@@ -9,6 +9,7 @@ from pathlib import Path
 
 from sitl import argtypes
 from sitl.fly import default_log_path
+from sitl.mavlink.links import bind_address
 from sitl.recording.recorder import finalise_on_signals
 from sitl.server import (API_PORT, GCS_PORT, TCP_PORT, UDP_IN_PORT, ServerConfig, SitlServer,
                          lateness_percentiles, parse_out)
@@ -35,6 +36,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"UDP port to listen on (default {UDP_IN_PORT} + 10 N; 0 disables)")
     p.add_argument("--tcp", type=argtypes.port, default=None, metavar="PORT",
                    help=f"TCP server port (default {TCP_PORT} + 10 N; 0 disables)")
+    p.add_argument("--bind", default="127.0.0.1", metavar="ADDR",
+                   help="address the UDP-in and TCP ports listen on (default 127.0.0.1: this machine "
+                        "only; 0.0.0.0: every interface)")
     p.add_argument("--no-default-outs", action="store_true",
                    help=f"do not send to 127.0.0.1:{GCS_PORT} and :{API_PORT}")
     p.add_argument("--wind", default=None, metavar="SPEED,DIR_DEG", help="steady wind, m/s from degrees")
@@ -55,6 +59,7 @@ def config_from_args(args: argparse.Namespace) -> ServerConfig:
         home = GeoPoint.parse(args.home) if args.home else DEFAULT_HOME
         for text in args.out:
             parse_out(text)
+        bind = bind_address(args.bind)
         w20 = turbulence_level(args.turbulence)
     except ValueError as exc:
         raise SkyloopError(str(exc)) from None
@@ -72,7 +77,7 @@ def config_from_args(args: argparse.Namespace) -> ServerConfig:
                         duration_s=args.duration, instance=args.instance, outs=list(args.out),
                         default_outs=not args.no_default_outs,
                         udp_in_port=None if args.udp_in is None else (args.udp_in or -1),
-                        tcp_port=None if args.tcp is None else (args.tcp or -1),
+                        tcp_port=None if args.tcp is None else (args.tcp or -1), bind=bind,
                         wipe=args.wipe, params=params)
 
 
@@ -98,6 +103,13 @@ def _recorder(args: argparse.Namespace, server: SitlServer):
     return rec
 
 
+def exposure_warning(bind: str) -> str:
+    """The one line ``skyloop run`` prints when its ports listen beyond this machine."""
+    return (f"skyloop: WARNING: listening on {bind}: anyone who can reach this machine on that "
+            f"network can command the vehicle; set a MAVLink 2 signing key "
+            f"(--signing-passphrase or --signing-key) to refuse them")
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     cfg = config_from_args(args)
     try:
@@ -108,6 +120,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     speed = "lockstep (max)" if not cfg.speedup else f"{cfg.speedup:g}x"
     print(f"skyloop {server.sim.spec.name}: sysid {server.link.sysid}, {speed}; links {names}",
           file=sys.stderr, flush=True)
+    if cfg.listens_beyond_loopback():
+        print(exposure_warning(cfg.bind), file=sys.stderr, flush=True)
     recorder = _recorder(args, server)
     ended = "completed"
     try:

@@ -25,7 +25,8 @@ from sitl.mavlink.codec import mavlink as M
 from sitl.mavlink.commands import CommandService
 from sitl.mavlink.ftp import FtpService
 from sitl.mavlink.inputs import RC_OVERRIDE_TIMEOUT_S, InputService
-from sitl.mavlink.links import Link, LinkSet, Peer, TcpServerLink, UdpInLink, UdpOutLink
+from sitl.mavlink.links import (LOOPBACK, Link, LinkSet, Peer, TcpServerLink, UdpInLink, UdpOutLink,
+                                bind_address, is_loopback)
 from sitl.mavlink.messages import heartbeat, home_position
 from sitl.mavlink.mission import MissionService
 from sitl.mavlink.params import ParamService, ParamStore
@@ -66,6 +67,7 @@ class ServerConfig:
     default_outs: bool = True
     udp_in_port: int | None = None        # None: UDP_IN_PORT + 10 N; -1: none
     tcp_port: int | None = None           # None: TCP_PORT + 10 N; -1: none
+    bind: str = LOOPBACK                  # address of the listening ports ("0.0.0.0": every interface)
     param_file: Path | None = None        # None: ./skyloop-I<N>.parm
     persist_params: bool = True           # False: neither read nor write the parameter file
     wipe: bool = False
@@ -73,6 +75,12 @@ class ServerConfig:
 
     def port(self, base: int) -> int:
         return base + PORT_STEP * self.instance
+
+    def listens_beyond_loopback(self) -> bool:
+        """Whether a UDP-in or TCP port is open to other machines (``bind`` not loopback)."""
+        listening = (self.udp_in_port is None or self.udp_in_port > 0) or \
+            (self.tcp_port is None or self.tcp_port > 0)
+        return listening and not is_loopback(bind_address(self.bind))
 
 
 def parse_out(text: str) -> tuple[str, int]:
@@ -105,12 +113,13 @@ class SitlServer:
         # what a user can get wrong -- the vehicle, a --param -- is refused before any
         # socket is opened (so the error never depends on the ports being free)
         flyable_spec(sim_config.vehicle if sim_config is not None else cfg.vehicle)
+        bind = bind_address(cfg.bind)
         table_extra = LINK_PARAMS + SIM_PARAMS
         params = ParameterTable.for_vehicle(cfg.vehicle, extra=table_extra)
         params.set("SYSID_THISMAV", cfg.instance + 1)
         for name, value in cfg.params.items():
             params.set(name, value)
-        self.links = LinkSet(links if links is not None else self._open_links())
+        self.links = LinkSet(links if links is not None else self._open_links(bind))
         self._beacon = BootBeacon(self.links, cfg.instance + 1, cfg.vehicle).start() if boot_beacon else None
         if sim_config is None:
             sim_config = SimConfig(vehicle=cfg.vehicle, seed=cfg.seed, home=cfg.home, wind=cfg.wind)
@@ -143,7 +152,7 @@ class SitlServer:
         self.lateness_s: deque[float] = deque(maxlen=200_000)   # per service tick, s
 
     # -- setup -----------------------------------------------------------------------------
-    def _open_links(self) -> list:
+    def _open_links(self, bind: str) -> list:
         cfg = self.cfg
         links = []
         if cfg.default_outs:
@@ -153,10 +162,10 @@ class SitlServer:
             links.append(UdpOutLink(host, port))
         udp_in = cfg.port(UDP_IN_PORT) if cfg.udp_in_port is None else cfg.udp_in_port
         if udp_in and udp_in > 0:
-            links.append(UdpInLink(udp_in))
+            links.append(UdpInLink(udp_in, bind))
         tcp = cfg.port(TCP_PORT) if cfg.tcp_port is None else cfg.tcp_port
         if tcp and tcp > 0:
-            links.append(TcpServerLink(tcp))
+            links.append(TcpServerLink(tcp, bind))
         return links
 
     def _param_changed(self, name: str, value: float) -> None:

@@ -50,6 +50,38 @@ def free_udp_port() -> int:
         return s.getsockname()[1]
 
 
+def free_tcp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def lan_ipv4() -> str | None:
+    """A non-loopback IPv4 address of this machine that a socket can bind, or None (a
+    machine with loopback only).  Found without sending anything: a UDP socket
+    "connected" to a routable address reports the interface it would leave by."""
+    candidates = []
+    for probe in ("192.0.2.1", "10.255.255.255", "198.51.100.1"):
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+            try:
+                s.connect((probe, 9))
+                candidates.append(s.getsockname()[0])
+            except OSError:
+                continue
+    with contextlib.suppress(OSError):
+        candidates += socket.gethostbyname_ex(socket.gethostname())[2]
+    for address in candidates:
+        if address.startswith("127.") or address == "0.0.0.0":
+            continue
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+            try:
+                s.bind((address, 0))
+            except OSError:
+                continue
+        return address
+    return None
+
+
 class SitlTimeout(SkyloopError, TimeoutError):
     """A wait_* helper gave up."""
 
@@ -170,10 +202,11 @@ class SitlClient:
 
 
 class SitlThread:
-    """A SITL server running in a daemon thread until stopped."""
+    """A SITL server running in a daemon thread until stopped: with one UDP-out link to
+    127.0.0.1:``gcs_port``, or (``gcs_port`` None) the links ``cfg`` configures."""
 
-    def __init__(self, cfg: ServerConfig, gcs_port: int) -> None:
-        links = [UdpOutLink("127.0.0.1", gcs_port)]
+    def __init__(self, cfg: ServerConfig, gcs_port: int | None) -> None:
+        links = None if gcs_port is None else [UdpOutLink("127.0.0.1", gcs_port)]
         self.server = SitlServer(cfg, links=links)
         self._stop = threading.Event()
         self.thread = threading.Thread(target=self._run, name="skyloop-sitl", daemon=True)
@@ -215,10 +248,12 @@ def config_for_tests(vehicle: str = "quad-x", speedup: float = 10.0, seed: int =
 
 
 @contextlib.contextmanager
-def sitl_server(gcs_port: int, vehicle: str = "quad-x", speedup: float = 10.0, seed: int = 0, **cfg):
+def sitl_server(gcs_port: int | None, vehicle: str = "quad-x", speedup: float = 10.0, seed: int = 0, **cfg):
     """Start a SITL whose one link sends to UDP 127.0.0.1:``gcs_port`` (and hears replies
     there), for clients that are not pymavlink (MAVProxy, MAVSDK, raw sockets); yield the
-    running :class:`SitlThread`.  Stopping re-raises an error that ended the loop."""
+    running :class:`SitlThread`.  With ``gcs_port`` None it opens the links ``cfg`` asks
+    for instead (``udp_in_port``, ``tcp_port``, ``outs``, ``bind``).  Stopping re-raises an
+    error that ended the loop."""
     runner = SitlThread(config_for_tests(vehicle, speedup, seed, **cfg), gcs_port)
     runner.start()
     try:
@@ -259,5 +294,5 @@ except ImportError:                           # pragma: no cover
     pass
 
 
-__all__ = ["SitlClient", "SitlThread", "SitlTimeout", "free_udp_port", "sitl_instance", "sitl_server",
-           "config_for_tests"]
+__all__ = ["SitlClient", "SitlThread", "SitlTimeout", "free_tcp_port", "free_udp_port", "lan_ipv4",
+           "sitl_instance", "sitl_server", "config_for_tests"]

@@ -125,7 +125,7 @@ def test_instance_offsets_ports_and_system_id():
     try:
         names = [link.name for link in server.links.links]
         assert names == [f"udp:127.0.0.1:{GCS_PORT + 30}", f"udp:127.0.0.1:{14540 + 30}",
-                         f"udpin:0.0.0.0:{UDP_IN_PORT + 30}", f"tcp:0.0.0.0:{TCP_PORT + 30}"]
+                         f"udpin:127.0.0.1:{UDP_IN_PORT + 30}", f"tcp:127.0.0.1:{TCP_PORT + 30}"]
         assert server.link.sysid == 4
         assert server.sim.autopilot.params["SYSID_THISMAV"] == 4
     finally:
