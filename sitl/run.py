@@ -10,6 +10,7 @@ from pathlib import Path
 from sitl import argtypes
 from sitl.fly import default_log_path
 from sitl.mavlink.links import bind_address
+from sitl.mavlink.signing_key import passphrase_key, read_key_file
 from sitl.recording.recorder import finalise_on_signals
 from sitl.server import (API_PORT, GCS_PORT, TCP_PORT, UDP_IN_PORT, ServerConfig, SitlServer,
                          lateness_percentiles, parse_out)
@@ -44,7 +45,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--wind", default=None, metavar="SPEED,DIR_DEG", help="steady wind, m/s from degrees")
     p.add_argument("--turbulence", default="none", metavar="LEVEL", help="none|light|moderate|severe or W20 m/s")
     p.add_argument("--param", action="append", type=argtypes.name_value, default=[], metavar="NAME=VALUE", help="set a parameter at start")
-    p.add_argument("--wipe", action="store_true", help="forget the parameters saved by earlier runs")
+    p.add_argument("--wipe", action="store_true",
+                   help="forget the parameters and the signing key saved by earlier runs")
+    key = p.add_mutually_exclusive_group()
+    key.add_argument("--signing-key", default=None, metavar="FILE",
+                     help="MAVLink 2 signing key: a file holding 32 bytes as 64 hex digits, or 32 raw bytes")
+    key.add_argument("--signing-passphrase", default=None, metavar="TEXT",
+                     help="MAVLink 2 signing key = SHA-256 of TEXT, as MAVProxy's 'signing key TEXT' "
+                          "(visible to other users in the process list: prefer --signing-key on a shared machine)")
+    p.add_argument("--signing-trust-local-tcp", action="store_true",
+                   help="with signing on, accept unsigned packets from TCP clients on this machine "
+                        "(ArduPilot's exception for its USB port, channel 0)")
     log = p.add_mutually_exclusive_group()
     log.add_argument("--log", default=None, metavar="PATH",
                      help="flight recording (MCAP); default flights/<UTC time>-<vehicle>.mcap")
@@ -70,6 +81,11 @@ def config_from_args(args: argparse.Namespace) -> ServerConfig:
         except ValueError:
             raise SkyloopError(f"--wind: expected SPEED,DIR_DEG, got {args.wind!r}") from None
     params = dict(args.param)
+    signing_key = None
+    if args.signing_key is not None:
+        signing_key = read_key_file(Path(args.signing_key))
+    elif args.signing_passphrase is not None:
+        signing_key = passphrase_key(args.signing_passphrase)
     if not 0 <= args.instance <= 200:
         raise SkyloopError(f"--instance: expected 0-200, got {args.instance}")
     return ServerConfig(vehicle=args.vehicle, seed=args.seed, home=home,
@@ -78,7 +94,8 @@ def config_from_args(args: argparse.Namespace) -> ServerConfig:
                         default_outs=not args.no_default_outs,
                         udp_in_port=None if args.udp_in is None else (args.udp_in or -1),
                         tcp_port=None if args.tcp is None else (args.tcp or -1), bind=bind,
-                        wipe=args.wipe, params=params)
+                        wipe=args.wipe, params=params, signing_key=signing_key,
+                        signing_trust_local_tcp=args.signing_trust_local_tcp)
 
 
 def _recorder(args: argparse.Namespace, server: SitlServer):
@@ -98,13 +115,43 @@ def _recorder(args: argparse.Namespace, server: SitlServer):
     except LogError as exc:
         server.close()
         raise SkyloopError(str(exc)) from None
-    rec.attach(server.sim, command_line=sys.argv, metadata={"run": server.run_metadata()})
+    rec.attach(server.sim, command_line=redacted_argv(sys.argv), metadata={"run": server.run_metadata()})
     server.recorder = rec
     return rec
 
 
-def exposure_warning(bind: str) -> str:
+PASSPHRASE_FLAG = "--signing-passphrase"
+PASSPHRASE_PREFIX = "--signing-p"          # the shortest abbreviation argparse takes for it
+
+
+def _is_passphrase_flag(name: str) -> bool:
+    return name.startswith(PASSPHRASE_PREFIX) and PASSPHRASE_FLAG.startswith(name)
+
+
+def redacted_argv(argv: list[str]) -> list[str]:
+    """The command line as a recording keeps it: a signing passphrase replaced by '***'
+    (also after an abbreviated flag or in ``--flag=TEXT`` form)."""
+    out, hide = [], False
+    for arg in argv:
+        name, eq, _ = arg.partition("=")
+        if hide:
+            out.append("***")
+            hide = False
+        elif _is_passphrase_flag(arg):
+            out.append(arg)
+            hide = True
+        elif eq and _is_passphrase_flag(name):
+            out.append(f"{name}=***")
+        else:
+            out.append(arg)
+    return out
+
+
+def exposure_warning(bind: str, signing: bool) -> str:
     """The one line ``skyloop run`` prints when its ports listen beyond this machine."""
+    if signing:
+        return (f"skyloop: WARNING: listening on {bind}: anyone on that network can reach the vehicle; "
+                f"signing is on, so only holders of the key can command it (telemetry is readable by all)")
     return (f"skyloop: WARNING: listening on {bind}: anyone who can reach this machine on that "
             f"network can command the vehicle; set a MAVLink 2 signing key "
             f"(--signing-passphrase or --signing-key) to refuse them")
@@ -120,8 +167,13 @@ def cmd_run(args: argparse.Namespace) -> int:
     speed = "lockstep (max)" if not cfg.speedup else f"{cfg.speedup:g}x"
     print(f"skyloop {server.sim.spec.name}: sysid {server.link.sysid}, {speed}; links {names}",
           file=sys.stderr, flush=True)
+    signing = server.signing
+    if signing.active:
+        trust = "; unsigned accepted from local TCP clients" if cfg.signing_trust_local_tcp else ""
+        print(f"skyloop: MAVLink 2 signing on (key from {signing.source}): packets without a valid "
+              f"signature are refused{trust}", file=sys.stderr, flush=True)
     if cfg.listens_beyond_loopback():
-        print(exposure_warning(cfg.bind), file=sys.stderr, flush=True)
+        print(exposure_warning(cfg.bind, signing.active), file=sys.stderr, flush=True)
     recorder = _recorder(args, server)
     ended = "completed"
     try:
@@ -133,7 +185,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         ended = f"interrupted: signal {int(exc.code or 0) - 128}"
     finally:
         if recorder is not None:
-            recorder.close({"ended": ended, "sim_time_us": str(server.sim.time_us)})
+            recorder.close({"ended": ended, "sim_time_us": str(server.sim.time_us), **server.signing.summary()})
             if recorder.path is not None:
                 state = "incomplete (write failed)" if recorder.failed else "written"
                 print(f"skyloop: flight log {recorder.path} {state}", file=sys.stderr)

@@ -30,6 +30,8 @@ from sitl.mavlink.links import (LOOPBACK, Link, LinkSet, Peer, TcpServerLink, Ud
 from sitl.mavlink.messages import heartbeat, home_position
 from sitl.mavlink.mission import MissionService
 from sitl.mavlink.params import ParamService, ParamStore
+from sitl.mavlink.signing_key import KeyFile
+from sitl.mavlink.signing_service import SigningService
 from sitl.mavlink.state import VehicleLink
 from sitl.mavlink.streams import Streams
 from sitl.sim_params import LINK_PARAMS, SIM_PARAMS, apply_sim_param
@@ -70,11 +72,19 @@ class ServerConfig:
     bind: str = LOOPBACK                  # address of the listening ports ("0.0.0.0": every interface)
     param_file: Path | None = None        # None: ./skyloop-I<N>.parm
     persist_params: bool = True           # False: neither read nor write the parameter file
-    wipe: bool = False
+    wipe: bool = False                    # forget the saved parameters and signing key
     params: dict[str, float] = field(default_factory=dict)
+    signing_key: bytes | None = field(default=None, repr=False)   # MAVLink 2 signing key to use
+    signing_trust_local_tcp: bool = False  # unsigned OK from TCP clients on 127.0.0.1 (ArduPilot's USB)
 
     def port(self, base: int) -> int:
         return base + PORT_STEP * self.instance
+
+    def param_path(self) -> Path | None:
+        """The parameter file (None: nothing persisted); the signing key file is beside it."""
+        if not self.persist_params:
+            return None
+        return self.param_file or Path.cwd() / f"skyloop-I{self.instance}.parm"
 
     def listens_beyond_loopback(self) -> bool:
         """Whether a UDP-in or TCP port is open to other machines (``bind`` not loopback)."""
@@ -109,7 +119,7 @@ class SitlServer:
         takes seconds, longer on a fresh install)."""
         self.cfg = cfg
         self.recorder = None
-        self.stats = {"rx": 0, "tx": 0, "dropped": 0, "handler_errors": 0}
+        self.stats = {"rx": 0, "tx": 0, "dropped": 0, "handler_errors": 0, "signing_rejected": 0}
         # what a user can get wrong -- the vehicle, a --param -- is refused before any
         # socket is opened (so the error never depends on the ports being free)
         flyable_spec(sim_config.vehicle if sim_config is not None else cfg.vehicle)
@@ -119,15 +129,21 @@ class SitlServer:
         params.set("SYSID_THISMAV", cfg.instance + 1)
         for name, value in cfg.params.items():
             params.set(name, value)
+        path = cfg.param_path()
+        keyfile = KeyFile(path.with_suffix(".signing")) if path is not None else None
+        if cfg.wipe and path is not None:
+            path.unlink(missing_ok=True)
+            keyfile.delete()
+        # a damaged key file stops the start here, before any socket is open
+        self.signing = SigningService(keyfile, cfg.signing_key, cfg.signing_trust_local_tcp)
         self.links = LinkSet(links if links is not None else self._open_links(bind))
+        self.signing.wire(self.links)           # the boot beacon's heartbeats are signed too
         self._beacon = BootBeacon(self.links, cfg.instance + 1, cfg.vehicle).start() if boot_beacon else None
         if sim_config is None:
             sim_config = SimConfig(vehicle=cfg.vehicle, seed=cfg.seed, home=cfg.home, wind=cfg.wind)
         self.sim = Simulation(sim_config, table=params)
         self.link = VehicleLink(self.sim, sysid=cfg.instance + 1, speedup=cfg.speedup)
-        path = (cfg.param_file or Path.cwd() / f"skyloop-I{cfg.instance}.parm") if cfg.persist_params else None
-        if cfg.wipe and path is not None and path.exists():
-            path.unlink()
+        self.signing.attach(self.link, self.text, self._signing_event)
         self.store = ParamStore(params, path, self.sim.spec.name)
         for problem in self.store.load():
             log.warning(problem)
@@ -145,7 +161,7 @@ class SitlServer:
         self.commands = CommandService(self.link, self.streams, self.text, self.send_autopilot_version)
         self.inputs = InputService(self.link, self.text)
         self.services = (self.inputs, self.commands, self.params, self.missions,
-                         FtpService(self.link))
+                         FtpService(self.link), self.signing)
         self._events: list = []
         self.sim.autopilot.on_event(self._events.append)
         self._ticks = 0
@@ -173,6 +189,10 @@ class SitlServer:
             apply_sim_param(self.sim, name, value)
 
     # -- output ---------------------------------------------------------------------------------
+    def _signing_event(self, text: str, data: dict) -> None:
+        if self.recorder is not None:
+            self.recorder.event(self.sim.time_us, "signing", text, Severity.NOTICE, data)
+
     def _tap_out(self, peer: Peer, data: bytes) -> None:
         self.stats["tx"] += 1
         if self.recorder is not None:
@@ -214,21 +234,29 @@ class SitlServer:
         self._guard(self._telemetry)
         self._guard(self.params.service)
         self._guard(self.missions.service)
+        self._guard(self.signing.service)
 
     def _telemetry(self) -> None:
         for peer, data in self.streams.due(self.links.peers(), self.sim.time_us):
             peer.send(data)
 
     def receive(self, peer: Peer, data: bytes) -> None:
-        """Bytes from a peer: record, parse (garbage dropped), dispatch each message."""
-        if self.recorder is not None:
-            self.recorder.mavlink(self.sim.time_us, "in", peer.name, data)
+        """Bytes from a peer: parse (garbage dropped); each message that passes signing
+        (when a key is set) is recorded -- the frame as it came, a SETUP_SIGNING without
+        its key -- and dispatched.  The recording thus holds exactly what the services
+        saw, which is what re-simulation feeds them again (it has no key to verify with)."""
+        signing = self.signing
         for msg in peer.parser.feed(data):
             self.stats["rx"] += 1
-            peer.sysid = msg.get_srcSystem()
-            peer.compid = msg.get_srcComponent()
-            if peer.sysid == self.link.sysid and peer.compid == self.link.compid:
+            sysid, compid = msg.get_srcSystem(), msg.get_srcComponent()
+            if sysid == self.link.sysid and compid == self.link.compid:
                 continue                        # our own packets echoed back
+            if signing.active and not signing.admit(peer, msg):
+                self.stats["signing_rejected"] += 1
+                continue
+            peer.sysid, peer.compid = sysid, compid
+            if self.recorder is not None:
+                self.recorder.mavlink(self.sim.time_us, "in", peer.name, msg.get_msgbuf())
             self._guard(self._dispatch, peer, msg)
 
     def _dispatch(self, peer: Peer, msg) -> None:
@@ -333,13 +361,15 @@ class SitlServer:
     def close(self) -> None:
         if self._beacon is not None:
             self._beacon.stop()
+        self.signing.close()
         self.links.close()
 
     def run_metadata(self) -> dict[str, str]:
         """What re-simulating this run needs besides the recorder's own metadata."""
         cfg = self.cfg
         return {"speedup": repr(float(cfg.speedup)), "instance": str(cfg.instance),
-                "sysid": str(self.link.sysid), "service_ticks": str(SERVICE_TICKS)}
+                "sysid": str(self.link.sysid), "service_ticks": str(SERVICE_TICKS),
+                "signing": "on" if self.signing.active else "off"}
 
 
 class BootBeacon:

@@ -36,6 +36,7 @@ from pymavlink import mavutil
 
 from autopilot import Mode
 from sitl.mavlink.links import UdpOutLink
+from sitl.mavlink.signing import timestamp_at
 from sitl.missionfile import load_mission
 from sitl.server import ServerConfig, SitlServer
 from skyloop.errors import SkyloopError
@@ -129,6 +130,18 @@ class SitlClient:
             except SitlTimeout:
                 continue
         raise SitlTimeout(f"no COMMAND_ACK for command {command} within {timeout} s")
+
+    def setup_signing(self, key: bytes, link_id: int = 0) -> None:
+        """Install ``key`` on the vehicle (SETUP_SIGNING, initial timestamp = now) and sign
+        everything this client sends from then on; unsigned replies are then refused here
+        too (pymavlink with a key and no allow_unsigned_callback).  Call it once the
+        connection speaks MAVLink 2 (after :meth:`wait_heartbeat`): pymavlink replaces its
+        codec, and forgets the key, when it switches from MAVLink 1."""
+        if not self.mav.mavlink20():
+            raise SkyloopError("setup_signing: the connection still speaks MAVLink 1; wait_heartbeat() first")
+        self.mav.mav.setup_signing_send(self.mav.target_system, self.mav.target_component, list(key),
+                                        timestamp_at(time.time()))
+        self.mav.setup_signing(bytes(key), sign_outgoing=True, link_id=link_id)
 
     def send_heartbeat(self) -> None:
         self.mav.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)

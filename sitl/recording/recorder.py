@@ -30,6 +30,7 @@ import time
 from collections import defaultdict
 from pathlib import Path
 
+from sitl.mavlink.signing import redact_secrets
 from sitl.recording import channels as C
 from sitl.recording import foxglove_json as FJ
 from sitl.recording.config import config_to_dict, items_to_list, to_json
@@ -176,10 +177,22 @@ class Recorder:
         self._add("/params", t, FJ.dumps({"t_us": t, "name": name, "value": float(value), "source": "change"}))
 
     def mavlink(self, t_us: int, direction: str, peer: str, data: bytes) -> None:
-        """Record one raw MAVLink packet: ``direction`` "in" (from ``peer``) or "out"."""
+        """Record one raw MAVLink packet: ``direction`` "in" (from ``peer``) or "out".  A
+        SETUP_SIGNING in it is recorded without its secret key and initial timestamp (a
+        recording is shared; the key must never be in it)."""
         if direction not in ("in", "out"):
             raise ValueError(f"direction: expected 'in' or 'out', got {direction!r}")
+        if direction == "in":                     # (the vehicle never sends a SETUP_SIGNING)
+            data = redact_secrets(data)
         self._add(f"/mavlink/{direction}", int(t_us), encode_packet(int(t_us), direction, peer, data))
+
+    def event(self, t_us: int, kind: str, text: str, severity: int, data: dict | None = None) -> None:
+        """Record an event that is not the autopilot's (e.g. the MAVLink server's signing:
+        packets refused, key set), on /events and /log like the autopilot's own."""
+        t = int(t_us)
+        self._add("/events", t, FJ.dumps({"t_us": t, "time_s": t * 1e-6, "kind": kind, "text": text,
+                                          "severity": int(severity), "data": data or {}}))
+        self._add("/log", t, FJ.log_line(t, int(severity), text, "mavlink"))
 
     # ------------------------------------------------------------------ batches
     def flush(self) -> None:

@@ -49,7 +49,10 @@ class Fuzzer:
     def __init__(self, rng: np.random.Generator, param_names: list[str]) -> None:
         self.rng = rng
         self.param_names = param_names
-        self.classes = sorted(M.mavlink_map.values(), key=lambda c: c.id)
+        # not SETUP_SIGNING: a random key addressed to the vehicle switches signing on and
+        # (rightly) locks the unsigned verifier out; tests/sitl/test_signing.py fuzzes it
+        self.classes = sorted((c for c in M.mavlink_map.values() if c.id != M.MAVLINK_MSG_ID_SETUP_SIGNING),
+                              key=lambda c: c.id)
         self.by_name = {c.msgname: c for c in self.classes}
         self.encoders = [M.MAVLink(None, srcSystem=s, srcComponent=c)
                          for s, c in ((255, 190), (255, 230), (1, 1), (42, 1), (0, 0), (200, 158))]

@@ -1,6 +1,10 @@
 """``skyloop export``: a recording as one CSV per channel (pandas, Excel), or its MAVLink
 stream as a MAVProxy telemetry log (``.tlog``: per packet an 8-byte big-endian
-microsecond timestamp, then the raw frame) for MAVExplorer, mavgraph and mavlogdump."""
+microsecond timestamp, then the raw frame) for MAVExplorer, mavgraph and mavlogdump.
+
+Packets are exported as recorded -- signed frames keep their signatures, which do not
+reveal the key -- except that a SETUP_SIGNING's secret key is removed again on the way
+out (recordings made before the recorder removed it may hold one)."""
 from __future__ import annotations
 
 import calendar
@@ -11,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from sitl.mavlink.signing import redact_secrets
 from skyloop.errors import LogError
 from tools.logs.reader import FlightLog
 
@@ -51,7 +56,8 @@ def export_csv(flight: FlightLog, out_dir: Path) -> list[Path]:
                 w = csv.writer(fh)
                 w.writerow(["t_us", "direction", "peer", "msg_id", "length", "hex"])
                 for p in flight.packets(topic.rsplit("/", 1)[-1]):
-                    w.writerow([p.t_us, p.direction, p.peer, p.msg_id, len(p.data), p.data.hex()])
+                    data = redact_secrets(p.data)
+                    w.writerow([p.t_us, p.direction, p.peer, p.msg_id, len(data), data.hex()])
         else:
             try:
                 arr = flight.table(topic)
@@ -100,7 +106,7 @@ def export_tlog(flight: FlightLog, out: Path, directions: tuple[str, ...] = ("ou
     try:
         with open(out, "wb") as fh:
             for p in packets:
-                fh.write((base + p.t_us).to_bytes(8, "big") + p.data)
+                fh.write((base + p.t_us).to_bytes(8, "big") + redact_secrets(p.data))
     except OSError as exc:
         raise LogError(f"--tlog {out}: cannot write: {exc.strerror or exc}") from None
     return len(packets)

@@ -2,6 +2,11 @@
 stations with its original timing (scaled by ``speed``), so QGroundControl or MAVProxy
 show the flight again.  Commands the ground station sends meanwhile are answered with a
 STATUSTEXT saying this is a replay (and COMMAND_ACK DENIED), never executed.
+
+A replay is not the vehicle: frames recorded signed (MAVLink 2 signing) are sent
+unsigned, since their signatures carry stale timestamps a keyed ground station would
+refuse as replays anyway.  As ``skyloop run``'s out-links, the socket is bound to
+127.0.0.1 when every target is on this machine and hears only the targets' hosts.
 """
 from __future__ import annotations
 
@@ -11,6 +16,8 @@ import time
 from collections import Counter
 from dataclasses import dataclass
 
+from sitl.mavlink.links import is_loopback
+from sitl.mavlink.signing import unsigned
 from sitl.recording.mavcodec import ReplayResponder, frame_ids
 from skyloop.errors import LogError
 from tools.logs.reader import FlightLog, Packet
@@ -91,10 +98,14 @@ class Replayer:
         if not speed > 0:
             raise LogError(f"--speed: expected a positive factor, got {speed}")
         self.packets = packets
-        self.outs = outs
+        try:
+            self.outs = [(socket.gethostbyname(host), port) for host, port in outs]
+        except OSError as exc:
+            raise LogError(f"--out: cannot resolve a host in {outs}: {exc}") from None
+        self.hosts = {host for host, _ in self.outs}
         self.speed = speed
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.bind(("0.0.0.0", 0))
+        self.sock.bind(("127.0.0.1" if all(is_loopback(h) for h in self.hosts) else "0.0.0.0", 0))
         self.sock.setblocking(False)
         self.responder = ReplayResponder(*frame_ids(packets[0].data))
         self.sent = 0
@@ -108,9 +119,10 @@ class Replayer:
         for p in self.packets:
             offset = (p.t_us - first) * 1e-6 / self.speed
             self._wait_until(start + offset)
+            data = unsigned(p.data)
             for addr in self.outs:
                 try:
-                    self.sock.sendto(p.data, addr)
+                    self.sock.sendto(data, addr)
                 except OSError:
                     pass                    # nobody listening there (ICMP): keep going
             self.sent += 1
@@ -137,6 +149,8 @@ class Replayer:
                 return
             except OSError:
                 return                      # ICMP port unreachable from an absent GCS
+            if addr[0] not in self.hosts:
+                continue                    # not a ground station we replay to
             self.gcs.add(addr)
             for reply in self.responder.handle(data, time.monotonic()):
                 self.sock.sendto(reply, addr)
