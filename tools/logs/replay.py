@@ -98,6 +98,7 @@ class Replayer:
         if not speed > 0:
             raise LogError(f"--speed: expected a positive factor, got {speed}")
         self.packets = packets
+        self.frames = [unsigned(p.data) for p in packets]     # prepared here, not in the timed loop
         try:
             self.outs = [(socket.gethostbyname(host), port) for host, port in outs]
         except OSError as exc:
@@ -116,10 +117,9 @@ class Replayer:
         first = self.packets[0].t_us
         total = (self.packets[-1].t_us - first) * 1e-6
         start = time.perf_counter()
-        for p in self.packets:
+        for p, data in zip(self.packets, self.frames):
             offset = (p.t_us - first) * 1e-6 / self.speed
             self._wait_until(start + offset)
-            data = unsigned(p.data)
             for addr in self.outs:
                 try:
                     self.sock.sendto(data, addr)
