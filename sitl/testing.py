@@ -36,6 +36,7 @@ from pymavlink import mavutil
 
 from autopilot import Mode
 from sitl.mavlink.links import UdpOutLink
+from sitl.mavlink.signing import timestamp_at
 from sitl.missionfile import load_mission
 from sitl.server import ServerConfig, SitlServer
 from skyloop.errors import SkyloopError
@@ -48,6 +49,38 @@ def free_udp_port() -> int:
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
+
+
+def free_tcp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def lan_ipv4() -> str | None:
+    """A non-loopback IPv4 address of this machine that a socket can bind, or None (a
+    machine with loopback only).  Found without sending anything: a UDP socket
+    "connected" to a routable address reports the interface it would leave by."""
+    candidates = []
+    for probe in ("192.0.2.1", "10.255.255.255", "198.51.100.1"):
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+            try:
+                s.connect((probe, 9))
+                candidates.append(s.getsockname()[0])
+            except OSError:
+                continue
+    with contextlib.suppress(OSError):
+        candidates += socket.gethostbyname_ex(socket.gethostname())[2]
+    for address in candidates:
+        if address.startswith("127.") or address == "0.0.0.0":
+            continue
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+            try:
+                s.bind((address, 0))
+            except OSError:
+                continue
+        return address
+    return None
 
 
 class SitlTimeout(SkyloopError, TimeoutError):
@@ -97,6 +130,18 @@ class SitlClient:
             except SitlTimeout:
                 continue
         raise SitlTimeout(f"no COMMAND_ACK for command {command} within {timeout} s")
+
+    def setup_signing(self, key: bytes, link_id: int = 0) -> None:
+        """Install ``key`` on the vehicle (SETUP_SIGNING, initial timestamp = now) and sign
+        everything this client sends from then on; unsigned replies are then refused here
+        too (pymavlink with a key and no allow_unsigned_callback).  Call it once the
+        connection speaks MAVLink 2 (after :meth:`wait_heartbeat`): pymavlink replaces its
+        codec, and forgets the key, when it switches from MAVLink 1."""
+        if not self.mav.mavlink20():
+            raise SkyloopError("setup_signing: the connection still speaks MAVLink 1; wait_heartbeat() first")
+        self.mav.mav.setup_signing_send(self.mav.target_system, self.mav.target_component, list(key),
+                                        timestamp_at(time.time()))
+        self.mav.setup_signing(bytes(key), sign_outgoing=True, link_id=link_id)
 
     def send_heartbeat(self) -> None:
         self.mav.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
@@ -170,10 +215,11 @@ class SitlClient:
 
 
 class SitlThread:
-    """A SITL server running in a daemon thread until stopped."""
+    """A SITL server running in a daemon thread until stopped: with one UDP-out link to
+    127.0.0.1:``gcs_port``, or (``gcs_port`` None) the links ``cfg`` configures."""
 
-    def __init__(self, cfg: ServerConfig, gcs_port: int) -> None:
-        links = [UdpOutLink("127.0.0.1", gcs_port)]
+    def __init__(self, cfg: ServerConfig, gcs_port: int | None) -> None:
+        links = None if gcs_port is None else [UdpOutLink("127.0.0.1", gcs_port)]
         self.server = SitlServer(cfg, links=links)
         self._stop = threading.Event()
         self.thread = threading.Thread(target=self._run, name="skyloop-sitl", daemon=True)
@@ -215,10 +261,12 @@ def config_for_tests(vehicle: str = "quad-x", speedup: float = 10.0, seed: int =
 
 
 @contextlib.contextmanager
-def sitl_server(gcs_port: int, vehicle: str = "quad-x", speedup: float = 10.0, seed: int = 0, **cfg):
+def sitl_server(gcs_port: int | None, vehicle: str = "quad-x", speedup: float = 10.0, seed: int = 0, **cfg):
     """Start a SITL whose one link sends to UDP 127.0.0.1:``gcs_port`` (and hears replies
     there), for clients that are not pymavlink (MAVProxy, MAVSDK, raw sockets); yield the
-    running :class:`SitlThread`.  Stopping re-raises an error that ended the loop."""
+    running :class:`SitlThread`.  With ``gcs_port`` None it opens the links ``cfg`` asks
+    for instead (``udp_in_port``, ``tcp_port``, ``outs``, ``bind``).  Stopping re-raises an
+    error that ended the loop."""
     runner = SitlThread(config_for_tests(vehicle, speedup, seed, **cfg), gcs_port)
     runner.start()
     try:
@@ -259,5 +307,5 @@ except ImportError:                           # pragma: no cover
     pass
 
 
-__all__ = ["SitlClient", "SitlThread", "SitlTimeout", "free_udp_port", "sitl_instance", "sitl_server",
-           "config_for_tests"]
+__all__ = ["SitlClient", "SitlThread", "SitlTimeout", "free_tcp_port", "free_udp_port", "lan_ipv4",
+           "sitl_instance", "sitl_server", "config_for_tests"]
