@@ -44,6 +44,9 @@ class AutopilotApi(Protocol):
     runner: Any                         # autopilot.mission.MissionRunner
     mode_obj: Any                       # the active flight mode object
     failsafe: Any                       # the vehicle's failsafe monitor
+    camera: Any                         # autopilot.devices.Camera
+    mount: Any                          # autopilot.devices.Mount
+    servos: Any                         # autopilot.devices.ServoOutputs (outputs, relays, gripper, parachute)
 
     @property
     def mode(self) -> Any: ...          # the vehicle family's mode enum

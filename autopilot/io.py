@@ -71,6 +71,7 @@ class EventKind(Enum):
     HOME = "home"
     TEXT = "text"
     PARAM = "param"
+    CAMERA = "camera"              # a photo: data = image index and the estimate at the shutter
 
 
 @dataclass(frozen=True)

@@ -60,6 +60,50 @@ def _axes(axes=("RLL", "PIT", "YAW")) -> list[ParamDef]:
     return out
 
 
+def _servo_functions(first: int = 9, last: int = 16) -> list[ParamDef]:
+    """SERVOn_FUNCTION of the auxiliary outputs (1-8 are the motor outputs)."""
+    return [_p(f"SERVO{n}_FUNCTION", 0, 0, 200, "", f"output {n} function: 0 disabled, 6/7/8 mount "
+               "yaw/pitch/roll, 10 camera trigger, 27 parachute, 28 gripper", integer=True)
+            for n in range(first, last + 1)]
+
+
+# ArduPilot's names, units and defaults, except where a default enables the simulated device
+# (CAM1_TYPE, MNT1_TYPE: ArduPilot SITL has them off until configured)
+DEVICE_PARAMS: tuple[ParamDef, ...] = tuple([
+    _p("CAM1_TYPE", 1, 0, 1, "", "camera: 0 none, 1 the simulated camera (ArduPilot's servo type)", integer=True),
+    _p("CAM1_DURATION", 0.1, 0, 5, "s", "shutter (trigger pulse) duration"),
+    _p("CAM1_TRIGG_DIST", 0, 0, 1000, "m", "distance between photos (0: off; DO_SET_CAM_TRIGG_DIST sets it)"),
+    _p("CAM1_INTRVAL_MIN", 0, 0, 10, "s", "shortest time between photos"),
+    _p("CAM1_AUTO_ONLY", 0, 0, 1, "", "distance triggering only in AUTO", integer=True),
+    _p("MNT1_TYPE", 1, 0, 1, "", "gimbal: 0 none, 1 the simulated gimbal (ArduPilot's servo type)", integer=True),
+    _p("MNT1_DEFLT_MODE", 3, 0, 6, "", "default mode: 0 retract, 1 neutral, 2 MAVLink, 3 RC, 4 GPS point, 6 home", integer=True),
+    _p("MNT1_ROLL_MIN", -30, -180, 180, "deg", "roll angle minimum"),
+    _p("MNT1_ROLL_MAX", 30, -180, 180, "deg", "roll angle maximum"),
+    _p("MNT1_PITCH_MIN", -90, -90, 90, "deg", "pitch angle minimum"),
+    _p("MNT1_PITCH_MAX", 20, -90, 90, "deg", "pitch angle maximum"),
+    _p("MNT1_YAW_MIN", 0, -180, 180, "deg", "yaw angle minimum (MIN = MAX: no pan, the vehicle yaws)"),
+    _p("MNT1_YAW_MAX", 0, -180, 180, "deg", "yaw angle maximum"),
+    _p("MNT1_RC_RATE", 0, 0, 90, "deg/s", "pilot rate control (0: angle control)"),
+    *_servo_functions(),
+    _p("GRIP_ENABLE", 0, 0, 1, "", "gripper on", integer=True),
+    _p("GRIP_TYPE", 1, 0, 3, "", "gripper type: 1 servo", integer=True),
+    _p("GRIP_GRAB", 1900, 1000, 2200, "PWM", "gripper grab PWM"),
+    _p("GRIP_RELEASE", 1100, 1000, 2200, "PWM", "gripper release PWM"),
+    _p("GRIP_NEUTRAL", 1500, 0, 2200, "PWM", "gripper neutral PWM"),
+    _p("GRIP_AUTOCLOSE", 0, 0, 255, "s", "close the gripper this long after a release (0: never)"),
+    _p("CHUTE_ENABLED", 0, 0, 1, "", "parachute on", integer=True),
+    _p("CHUTE_ALT_MIN", 10, 0, 32000, "m", "no release below this altitude above home (0: any)"),
+    _p("CHUTE_SERVO_ON", 1300, 1000, 2000, "PWM", "parachute servo PWM when released"),
+    _p("CHUTE_SERVO_OFF", 1100, 1000, 2000, "PWM", "parachute servo PWM when not released"),
+    _p("PLDP_THRESH", 0.9, 0.5, 0.98, "", "payload place: release when thrust falls below this fraction of the descent thrust"),
+    _p("PLDP_RNG_MAX", 0, 0, 100, "m", "payload place: release only below this rangefinder height (0: off)"),
+    _p("PLDP_DELAY", 0, 0, 120, "s", "payload place: wait after the release"),
+    _p("PLDP_SPEED_DN", 0, 0, 5, "m/s", "payload place descent speed (0: LAND_SPEED)"),
+    _p("CIRCLE_RADIUS", 1000, 0, 200000, "cm", "circle radius when a LOITER_TURNS gives none"),
+    _p("CIRCLE_RATE", 20, -90, 90, "deg/s", "circle angular rate (negative: counter-clockwise)"),
+])
+
+
 PARAMS: tuple[ParamDef, ...] = tuple([
     # --- attitude ---
     _p("ATC_ANG_RLL_P", 6.0, 0.0, 20.0, "1/s", "roll angle P", gain="ANG_RLL_P"),
@@ -152,6 +196,8 @@ PARAMS: tuple[ParamDef, ...] = tuple([
     _p("FENCE_ALT_MAX", 100, 10, 1000, "m", "maximum altitude above home"),
     _p("FENCE_RADIUS", 300, 30, 10000, "m", "maximum distance from home"),
     _p("FENCE_ACTION", 1, 0, 3, "", "breach action: 0 report only, 1 RTL (or land), 3 land", integer=True),
+    # --- mission devices: camera, gimbal, outputs, gripper, parachute, payload place, circle ---
+    *DEVICE_PARAMS,
     # --- frame (fixed by the vehicle) ---
     _p("FRAME_CLASS", 1, 0, 15, "", "1 quad, 2 hexa, 3 octa, 5 Y6 (set by the vehicle)", integer=True),
     _p("FRAME_TYPE", 1, 0, 20, "", "0 plus, 1 X (set by the vehicle)", integer=True),

@@ -19,6 +19,7 @@ import numpy as np
 
 from autopilot.copter.airframe import Airframe
 from autopilot.copter.arming import prearm_failures
+from autopilot.devices import Devices
 from autopilot.estimator import N_HIST, estimator_init_nb, euler_of_nb
 from autopilot.copter.failsafe import FailsafeMonitor
 from autopilot.copter.fastloop import fast_loop_nb
@@ -81,6 +82,8 @@ class Autopilot:
         self.runner = MissionRunner(self)
         self.failsafe = FailsafeMonitor(self)
         self.mode_obj = MODE_CLASSES[Mode.STABILIZE](self)
+        self.devices = Devices(self, airframe.n_motors)
+        self.camera, self.mount, self.servos = self.devices.camera, self.devices.mount, self.devices.servos
         self.truth_state: np.ndarray | None = None
 
     # ------------------------------------------------------------------ parameters
@@ -212,6 +215,7 @@ class Autopilot:
         else:
             self.sp[SP_SPOOL] = SPOOL_SHUT_DOWN
             self.mode_obj.update_disarmed(dt)
+        self.devices.update(dt)
 
     @property
     def motor_commands(self) -> np.ndarray:

@@ -78,6 +78,29 @@ class FlightMode:
     def start_takeoff(self, alt_m: float) -> None:
         raise RuntimeError(f"{self.number.name} cannot take off")
 
+    # -- what mission do/condition commands ask of a navigating mode (AUTO overrides) --
+    is_auto = False
+
+    def set_fixed_yaw(self, angle_deg: float, rate_dps: float, direction: float, relative: bool) -> None:
+        """CONDITION_YAW: turn to a heading."""
+
+    def fixed_yaw_reached(self) -> bool:
+        return True
+
+    def set_roi(self, loc, vehicle_yaws: bool) -> None:
+        """Region of interest (None: off); ``vehicle_yaws`` when the gimbal cannot pan."""
+
+    def set_roi_next_waypoint(self, yaw_offset_deg: float, vehicle_yaws: bool) -> None:
+        """Look toward the next waypoint, turned by ``yaw_offset_deg``."""
+
+    def wp_distance_m(self) -> float:
+        """Horizontal distance to the navigation command's destination."""
+        return 0.0
+
+    def next_wp_location(self):
+        """The destination being flown to (autopilot.location.Location), or None."""
+        return None
+
     # -- pilot input -----------------------------------------------------
     def pilot_lean(self) -> tuple[float, float]:
         amax = math.radians(self.params["ANGLE_MAX"] / 100.0)

@@ -1,38 +1,25 @@
-"""Missions: items, validation, and the executor AUTO mode runs.
+"""Mission items, their validation, and the stored mission.
 
 Items use MAVLink's numeric MAV_CMD / MAV_FRAME values (the mission semantics every
 ground station shares) without depending on a MAVLink library.  Sequence 0 is home, as
-in ArduPilot; execution starts at 1.
-
-Execution follows ArduPilot's AP_Mission: one navigation command at a time; the "do" and
-"condition" commands after it run while it flies (a CONDITION_DELAY holds back the do
-commands behind it); when the navigation command completes, unexecuted do commands are
-skipped and the next navigation command starts.  DO_JUMP is followed while looking for
-the next navigation command, with its repeat count (-1 = forever).
+in ArduPilot; execution starts at 1.  Which commands a mission may hold, and what their
+fields mean, is the table of :mod:`autopilot.mission.commands`; an item is stored as it
+was uploaded, so a download returns it unchanged.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
-from autopilot.api import AutopilotApi
-from autopilot.io import Severity
 from autopilot.location import Location
+from autopilot.mission.commands import (COMMANDS, CONDITION_DELAY, DO_CHANGE_SPEED, DO_JUMP,
+                                        DO_SET_HOME, LOCATION_ALT_MAX_M, NAV, NAV_LOITER_TIME,
+                                        NAV_TAKEOFF, NAV_WAYPOINT, command_name)
 from skyloop.errors import MissionError
 
-# MAV_CMD values
-NAV_WAYPOINT, NAV_LOITER_UNLIM, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH = 16, 17, 19, 20
-NAV_LAND, NAV_TAKEOFF = 21, 22
-CONDITION_DELAY = 112
-DO_JUMP, DO_CHANGE_SPEED, DO_SET_HOME = 177, 178, 179
 FENCE_RETURN_POINT, FENCE_POLYGON_INCLUSION, FENCE_POLYGON_EXCLUSION = 5000, 5001, 5002
 FENCE_CIRCLE_INCLUSION, FENCE_CIRCLE_EXCLUSION, RALLY_POINT = 5003, 5004, 5100
-NAV_COMMANDS = {NAV_WAYPOINT: "WAYPOINT", NAV_LOITER_UNLIM: "LOITER_UNLIM",
-                NAV_LOITER_TIME: "LOITER_TIME", NAV_RETURN_TO_LAUNCH: "RETURN_TO_LAUNCH",
-                NAV_LAND: "LAND", NAV_TAKEOFF: "TAKEOFF"}
-OTHER_COMMANDS = {CONDITION_DELAY: "CONDITION_DELAY", DO_JUMP: "DO_JUMP",
-                  DO_CHANGE_SPEED: "DO_CHANGE_SPEED", DO_SET_HOME: "DO_SET_HOME"}
-SUPPORTED = {**NAV_COMMANDS, **OTHER_COMMANDS}
+SUPPORTED = {c.id: c.name for c in COMMANDS.values()}
 FENCE_COMMANDS = {FENCE_RETURN_POINT, FENCE_POLYGON_INCLUSION, FENCE_POLYGON_EXCLUSION,
                   FENCE_CIRCLE_INCLUSION, FENCE_CIRCLE_EXCLUSION}
 # MAV_FRAME values
@@ -40,8 +27,9 @@ FRAME_GLOBAL, FRAME_MISSION, FRAME_GLOBAL_RELATIVE_ALT = 0, 2, 3
 FRAME_GLOBAL_INT, FRAME_GLOBAL_RELATIVE_ALT_INT = 5, 6
 GLOBAL_FRAMES = {FRAME_GLOBAL, FRAME_GLOBAL_RELATIVE_ALT, FRAME_GLOBAL_INT, FRAME_GLOBAL_RELATIVE_ALT_INT}
 RELATIVE_FRAMES = {FRAME_GLOBAL_RELATIVE_ALT, FRAME_GLOBAL_RELATIVE_ALT_INT}
-# frames a DO_SET_HOME location may use: AP_Mission stores MAV_FRAME_MISSION as absolute
+# frames a location may use: AP_Mission stores MAV_FRAME_MISSION as absolute (AMSL)
 HOME_FRAMES = GLOBAL_FRAMES | {FRAME_MISSION}
+LOCATION_FRAMES = HOME_FRAMES
 EKF_ORIGIN_MAX_ALT_M = 50_000.0     # ArduCopter far_from_EKF_origin: home within 50 km vertically
 
 
@@ -64,11 +52,17 @@ class MissionItem:
 
     @property
     def is_nav(self) -> bool:
-        return self.command in NAV_COMMANDS
+        c = COMMANDS.get(self.command)
+        return c is not None and c.kind == NAV
 
     @property
     def name(self) -> str:
-        return SUPPORTED.get(self.command, str(self.command))
+        return command_name(self.command)
+
+    @property
+    def relative_alt(self) -> bool:
+        """z is above home (a relative-altitude frame), else AMSL."""
+        return self.frame in RELATIVE_FRAMES
 
     @property
     def has_position(self) -> bool:
@@ -86,26 +80,56 @@ class MissionItemError(MissionError):
 
 
 def item_problem(item: MissionItem, count: int, kind: str = "mission") -> tuple[str, str] | None:
-    """(field, reason) of why ``item`` cannot be flown, or None: unsupported command, bad
-    frame, value out of range."""
-    values = (item.param1, item.param2, item.param3, item.param4, item.x, item.y, item.z)
-    if not all(math.isfinite(v) for v in values):
-        return "value", "non-finite parameter"
+    """(field, reason) of why ``item`` cannot be stored, or None: a command ArduPilot does
+    not store, a non-finite value where none is allowed, a position or frame it refuses,
+    a value out of range."""
     if kind == "fence":
+        if not all(math.isfinite(v) for v in _values(item)):
+            return "value", "non-finite parameter"
         if item.command not in FENCE_COMMANDS:
             return "command", f"command {item.command} is not a fence item"
-    elif kind == "rally":
+        return _position_problem(item)
+    if kind == "rally":
+        if not all(math.isfinite(v) for v in _values(item)):
+            return "value", "non-finite parameter"
         if item.command != RALLY_POINT:
             return "command", f"command {item.command} is not a rally point"
-    elif item.command not in SUPPORTED:
+        return _position_problem(item)
+    spec = COMMANDS.get(item.command)
+    if spec is None:
         return "command", f"unsupported command {item.command}"
-    if item.command in NAV_COMMANDS or kind != "mission" or item.command == DO_SET_HOME:
-        if item.has_position and not -90.0 <= item.x <= 90.0:
-            return "x", f"latitude out of range ({item.x})"
-        if item.has_position and not -180.0 <= item.y <= 180.0:
-            return "y", f"longitude out of range ({item.y})"
-    if item.command in NAV_COMMANDS and item.frame not in GLOBAL_FRAMES:
-        return "frame", f"frame {item.frame} not supported for navigation (use a global frame)"
+    for i, v in enumerate((item.param1, item.param2, item.param3, item.param4), 1):
+        if math.isinf(v) or (math.isnan(v) and i not in spec.nan_params):
+            return "value", "non-finite parameter"
+    if not all(math.isfinite(v) for v in (item.x, item.y, item.z)):
+        return "value", "non-finite parameter"
+    if spec.location:
+        problem = _position_problem(item)
+        if problem:
+            return problem
+    if spec.location and abs(item.z) >= LOCATION_ALT_MAX_M:
+        return "z", f"altitude {item.z:g} m beyond +-{LOCATION_ALT_MAX_M:g} m"
+    if spec.location and item.frame not in LOCATION_FRAMES and item.command != DO_SET_HOME:
+        what = "navigation" if spec.kind == NAV else item.name
+        return "frame", f"frame {item.frame} not supported for {what} (use a global frame)"
+    return _value_problem(item, count)
+
+
+def _values(item: MissionItem) -> tuple[float, ...]:
+    return (item.param1, item.param2, item.param3, item.param4, item.x, item.y, item.z)
+
+
+def _position_problem(item: MissionItem) -> tuple[str, str] | None:
+    if item.has_position and not -90.0 <= item.x <= 90.0:
+        return "x", f"latitude out of range ({item.x})"
+    if item.has_position and not -180.0 <= item.y <= 180.0:
+        return "y", f"longitude out of range ({item.y})"
+    return None
+
+
+def _value_problem(item: MissionItem, count: int) -> tuple[str, str] | None:
+    """The checks of values skyloop made before it knew the whole command set (kept: a
+    mission that relies on them would fly nonsense)."""
     if item.command == DO_SET_HOME and item.param1 != 1 and item.has_position \
             and item.frame not in HOME_FRAMES:
         return "frame", f"frame {item.frame} not supported for DO_SET_HOME (use a global frame)"
@@ -189,100 +213,19 @@ class Mission:
         return [it for it in self.items[1:] if it.is_nav]
 
 
-class MissionRunner:
-    """Cursor over the mission: which navigation command flies and what do-commands run."""
-
-    def __init__(self, ap: AutopilotApi) -> None:
-        self.ap = ap
-        self.reset()
-
-    def reset(self, start: int = 1) -> None:
-        self.nav_seq = 0
-        self.next_seq = max(1, start)
-        self.do_seq = 0
-        self.delay_until_s: float | None = None
-        self.jump_counts: dict[int, int] = {}
-        self.finished = False
-
-    @property
-    def items(self) -> list[MissionItem]:
-        return self.ap.mission.items
-
-    def set_current(self, seq: int) -> bool:
-        if not 1 <= seq < len(self.items):
-            return False
-        self.reset(seq)
-        return True
-
-    def next_nav(self) -> MissionItem | None:
-        """Advance to the next navigation command (following DO_JUMPs); None at the end."""
-        seq = self.next_seq
-        guard = 0
-        while seq < len(self.items) and guard < 10000:
-            guard += 1
-            item = self.items[seq]
-            if item.command == DO_JUMP:
-                done = self.jump_counts.get(seq, 0)
-                repeat = int(item.param2)
-                if repeat == -1 or done < repeat:
-                    self.jump_counts[seq] = done + 1
-                    seq = int(item.param1)
-                    continue
-                seq += 1
-                continue
-            if item.is_nav:
-                self.nav_seq = seq
-                self.next_seq = seq + 1
-                self.do_seq = seq + 1
-                self.delay_until_s = None
-                return item
-            seq += 1
-        self.finished = True
-        return None
-
-    def peek_next_nav(self) -> MissionItem | None:
-        """The navigation command after the current one, without advancing (jumps ignored)."""
-        for item in self.items[self.next_seq:]:
-            if item.command == DO_JUMP:
-                return None
-            if item.is_nav:
-                return item
-        return None
-
-    def run_do_commands(self) -> None:
-        """Execute the do/condition commands after the current navigation command."""
-        ap = self.ap
-        while self.do_seq < len(self.items):
-            item = self.items[self.do_seq]
-            if item.is_nav or item.command == DO_JUMP:
-                return
-            if item.command == CONDITION_DELAY:
-                if self.delay_until_s is None:
-                    self.delay_until_s = ap.time_s + item.param1
-                if ap.time_s < self.delay_until_s:
-                    return
-                self.delay_until_s = None
-            elif item.command == DO_CHANGE_SPEED:
-                if item.param2 > 0:
-                    ap.mode_obj.change_speed(item.param1, item.param2)
-                    ap.text(f"Mission: speed {item.param2:g} m/s")
-            elif item.command == DO_SET_HOME:
-                self._set_home(item)
-            self.do_seq += 1
-
-    def _set_home(self, item: MissionItem) -> None:
-        """DO_SET_HOME: here (param1 = 1, or lat = lon = 0), else the item's location in
-        its frame (:func:`home_from_item`); a refusal is reported and the mission goes on,
-        as in ArduPilot."""
-        ap = self.ap
-        if item.param1 == 1 or not item.has_position:
-            if ap.location is None:
-                ap.text(f"Mission: {item.seq} DO_SET_HOME refused: no position estimate", Severity.WARNING)
-                return
-            ap.set_home_here()
-            return
-        loc, why = home_from_item(item, ap.home, ap.origin)
-        result = ap.set_home(loc) if loc is not None else None
-        if result is None or not result.ok:
-            reason = why if loc is None else result.reason
-            ap.text(f"Mission: {item.seq} DO_SET_HOME refused: {reason}", Severity.WARNING)
+def zero_unset_params(item: MissionItem) -> MissionItem:
+    """The item with its NaN "unchanged" params (those its command allows to be NaN, e.g. a
+    waypoint's yaw) as 0: ArduCopter does not store them, so a download reads 0."""
+    spec = COMMANDS.get(item.command)
+    if spec is None or not spec.nan_params:
+        return item
+    values = [item.param1, item.param2, item.param3, item.param4]
+    changed = False
+    for i in spec.nan_params:
+        if math.isnan(values[i - 1]):
+            values[i - 1] = 0.0
+            changed = True
+    if not changed:
+        return item
+    return MissionItem(item.seq, item.command, item.frame, *values, item.x, item.y, item.z,
+                       item.current, item.autocontinue)
