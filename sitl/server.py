@@ -23,6 +23,7 @@ import numpy as np
 from autopilot.io import EventKind, Severity
 from sitl.mavlink.codec import mavlink as M
 from sitl.mavlink.commands import CommandService
+from sitl.mavlink.devices import camera_feedback, camera_trigger
 from sitl.mavlink.ftp import FtpService
 from sitl.mavlink.inputs import RC_OVERRIDE_TIMEOUT_S, InputService
 from sitl.mavlink.links import Link, LinkSet, Peer, TcpServerLink, UdpInLink, UdpOutLink
@@ -266,6 +267,9 @@ class SitlServer:
                 beat = True
             if ev.kind == EventKind.ITEM_REACHED:
                 self.broadcast(self.link.encoder.mission_item_reached(int(ev.data["seq"])))
+            if ev.kind == EventKind.CAMERA:
+                self.broadcast(camera_feedback(self.link, ev.data))
+                self.broadcast(camera_trigger(self.link, ev.data))
             if ev.kind == EventKind.HOME:
                 data = home_position(self.link)
                 if data:

@@ -25,7 +25,9 @@ from vehicles.frames import allocation_matrix
 from vehicles.geodesy import geodetic_to_ned
 from vehicles.multirotor import multirotor_step_nb
 from vehicles.sensors import SensorSpecs
+from vehicles.payload import PayloadSpec
 from vehicles.wind import W_CURSOR, W_W20
+from sitl.devices import SimDevices
 from sitl.fastpath import physics_imu_nb, tick_nb
 
 US = 1_000_000
@@ -79,6 +81,7 @@ class SimConfig:
     params: dict[str, float] = field(default_factory=dict)
     sensors: SensorSpecs = field(default_factory=SensorSpecs)
     fast_path: bool = True               # fused tick kernel (sitl.fastpath); False: step by step
+    payload: PayloadSpec | None = None   # a payload to carry (None: the vehicle file's, if any)
 
 
 def _period_us(rate_hz: float, what: str) -> int:
@@ -121,6 +124,7 @@ class Simulation:
         self._fused = cfg.fast_path and self.model.step_kernel is multirotor_step_nb
         self._split_at_us = self.ap_period_us          # the first tick samples every sensor
         self._gps_due_s = math.inf
+        self.devices = SimDevices(self, cfg.payload if cfg.payload is not None else self.spec.payload)
 
     # ------------------------------------------------------------------ running
     def tick(self) -> None:

@@ -18,7 +18,8 @@ from vehicles.integrator import velocity_ned_nb
 from vehicles.layout import (AUX_BATT_CURR, AUX_BATT_SOC, AUX_BATT_USED_AH, AUX_BATT_VOLT,
                              AUX_CRASHED, AUX_FX, AUX_FZ, AUX_IMPACT_SPEED, AUX_ON_GROUND,
                              AUX_POWER_W, AUX_TIME_S, AUX_TOUCHDOWNS, ENV_FDIST_N, ENV_MDIST_X,
-                             ENV_GRAVITY, ENV_RHO, ENV_VOLT, N_AUX, N_RIGID, P_GROUND_D, X_PD, X_QW)
+                             ENV_GRAVITY, ENV_RHO, ENV_VOLT, N_AUX, N_RIGID, P_GROUND_D, P_J, P_JINV,
+                             P_MASS, X_PD, X_QW)
 from vehicles.noise import NormalBlock, component_rng
 from vehicles.rotation import dcm_ned_from_frd, quat_to_euler
 from vehicles.sensors import SensorSpecs, SensorSuite
@@ -119,6 +120,23 @@ class Aircraft:
         """Scale thrust and torque of the motors in bit ``mask`` (bit 0 = motor 1) by
         ``multiplier`` (ArduPilot's SIM_ENGINE_FAIL / SIM_ENGINE_MUL); 0 is a dead motor."""
         self.model.apply_motor_failure(self._table, mask, multiplier)
+
+    def set_mass_properties(self, mass_kg: float, inertia_kg_m2) -> None:
+        """Fly with another mass (kg) and inertia tensor (kg m^2, body axes about the centre
+        of mass) from the next step on -- a payload picked up or dropped.  The model's own
+        parameters are left alone (this vehicle gets its copy)."""
+        inertia = np.asarray(inertia_kg_m2, dtype=float)
+        if not mass_kg > 0.0 or inertia.shape != (3, 3) or not np.all(np.isfinite(inertia)):
+            raise ValueError(f"mass properties: expected mass > 0 and a finite 3x3 inertia, got {mass_kg}, {inertia}")
+        if self._params is self.model.params:
+            self._params = self._params.copy()
+        self._params[P_MASS] = mass_kg
+        self._params[P_J:P_J + 9] = inertia.ravel()
+        self._params[P_JINV:P_JINV + 9] = np.linalg.inv(inertia).ravel()
+
+    @property
+    def mass_kg(self) -> float:
+        return float(self._params[P_MASS])
 
     def set_wind(self, wind: WindSpec) -> None:
         """Change the wind, keeping the turbulence filter states."""

@@ -22,6 +22,7 @@ import numpy as np
 from skyloop.errors import VehicleConfigError
 from vehicles.battery import BatterySpec
 from vehicles.frames import CCW, CW, LAYOUTS, RotorGeometry
+from vehicles.payload import PayloadSpec
 from vehicles.spec import DragSpec, GroundSpec, MultirotorSpec, PropulsionSpec
 
 DATA_DIR = Path(__file__).resolve().parent / "data"
@@ -289,6 +290,19 @@ def parse_ground(t: Fields) -> GroundSpec:
     return spec
 
 
+def parse_payload(t: Fields) -> PayloadSpec:
+    output = t.number("release_output", 9, min_value=1, max_value=16)
+    if output != int(output):
+        raise t.error("release_output", f"expected a whole number, got {output}")
+    spec = PayloadSpec(mass_kg=t.number("mass_kg", positive=True),
+                       below_cg_m=t.number("below_cg_m", 0.15, min_value=0.0),
+                       inertia_kg_m2=t.vector("inertia_kg_m2", 3, (0.0, 0.0, 0.0), nonnegative=True),
+                       drop_m=t.number("drop_m", 0.0, min_value=0.0), release_output=int(output),
+                       release_below_pwm=t.number("release_below_pwm", 1500.0, min_value=800.0, max_value=2200.0))
+    t.check_unknown()
+    return spec
+
+
 def parse_multirotor(root: Fields, stem: str) -> MultirotorSpec:
     """Build a :class:`MultirotorSpec` from a parsed TOML document."""
     body = root.table("body")
@@ -300,11 +314,12 @@ def parse_multirotor(root: Fields, stem: str) -> MultirotorSpec:
     drag = parse_drag(root.table("drag", required=False))
     battery = parse_battery(root.table("battery")) if root.has("battery") else BatterySpec()
     ground = parse_ground(root.table("ground", required=False))
+    payload = parse_payload(root.table("payload")) if root.has("payload") else None
     spec = MultirotorSpec(
         name=root.string("name", stem), description=root.string("description", ""),
         source=root.string("source", ""), mass_kg=mass, inertia_kg_m2=inertia, rotors=rotors,
-        propulsion=propulsion, drag=drag, battery=battery, ground=ground, frame=frame_name,
-        file=root.file)
+        propulsion=propulsion, drag=drag, battery=battery, ground=ground, payload=payload,
+        frame=frame_name, file=root.file)
     root.string("kind")
     root.check_unknown()
     derived = spec.derived()

@@ -13,6 +13,7 @@ import numpy as np
 from vehicles.atmosphere import G0_M_S2, RHO0_KG_M3
 from vehicles.battery import BatterySpec
 from vehicles.frames import RotorGeometry
+from vehicles.payload import PayloadSpec
 
 
 @dataclass(frozen=True)
@@ -97,6 +98,7 @@ class MultirotorSpec:
     drag: DragSpec = field(default_factory=DragSpec)
     battery: BatterySpec = field(default_factory=BatterySpec)
     ground: GroundSpec = field(default_factory=GroundSpec)
+    payload: PayloadSpec | None = None         # a payload it carries and can release
     frame: str = "custom"
     file: str = ""
     kind: str = "multirotor"

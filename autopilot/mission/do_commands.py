@@ -12,15 +12,12 @@ through the small vocabulary every navigating flight mode offers (``change_speed
 from __future__ import annotations
 
 import logging
-from typing import TYPE_CHECKING
+from typing import Any
 
+import autopilot.mission.commands as C
 from autopilot.io import Severity
 from autopilot.location import Location
-from autopilot.mission import commands as C
 from autopilot.mission.items import MissionItem, home_from_item
-
-if TYPE_CHECKING:
-    from autopilot.mission.runner import MissionRunner
 
 log = logging.getLogger(__name__)
 GIMBAL_MANAGER_FLAGS_RETRACT, GIMBAL_MANAGER_FLAGS_NEUTRAL = 1, 2
@@ -45,7 +42,8 @@ def item_location(item: MissionItem, ap) -> Location | None:
 class DoCommand:
     """A do command: acts in ``start``, done at once."""
 
-    def __init__(self, runner: "MissionRunner", item: MissionItem) -> None:
+    def __init__(self, runner: Any, item: MissionItem) -> None:
+        """``runner``: the :class:`autopilot.mission.runner.MissionRunner` that reached it."""
         self.runner = runner
         self.ap = runner.ap
         self.item = item

@@ -17,6 +17,7 @@ import numpy as np
 from autopilot import Mode
 from autopilot.location import Location
 from sitl.mavlink.codec import mavlink as M
+from sitl.mavlink.device_commands import DeviceCommands
 from sitl.mavlink.inputs import MAX_TARGET_DISTANCE_M
 from sitl.mavlink.messages import home_position, mission_current
 from sitl.mavlink.streams import DEFAULT_INTERVALS_US, supported
@@ -63,6 +64,7 @@ class CommandService:
             M.MAV_CMD_PREFLIGHT_CALIBRATION: (self.calibration, ()),
             M.MAV_CMD_CONDITION_YAW: (self.condition_yaw, (0, 1, 2, 3)),
         }
+        self.table.update(DeviceCommands(link, text, self._location).table())
 
     # -- dispatch -----------------------------------------------------------------------
     def handle(self, peer, msg) -> bool:

@@ -60,9 +60,15 @@ class InputService:
 
     # -- guided ---------------------------------------------------------------------------
     def _guided(self, peer) -> bool:
-        if self.link.ap.mode != Mode.GUIDED:
-            return False
-        return True
+        return self._controller() is not None
+
+    def _controller(self):
+        """What takes guided targets: GUIDED, or AUTO's NAV_GUIDED_ENABLE (ArduCopter's
+        in_guided_mode), else None."""
+        ap = self.link.ap
+        if ap.mode == Mode.GUIDED:
+            return ap.mode_obj
+        return getattr(ap.mode_obj, "guided", None)
 
     def _used_finite(self, peer, msg, position) -> bool:
         """The fields the type_mask uses must be finite (unused ones may be NaN, as PX4-style
@@ -134,7 +140,7 @@ class InputService:
         origin, speeds up to MAX_TARGET_SPEED_M_S (else refused with a STATUSTEXT); the yaw
         rate limited to ATC_RATE_Y_MAX as ArduPilot's attitude controller does."""
         ap = self.link.ap
-        guided = ap.mode_obj
+        guided = self._controller()
         use_pos = not mask & IGNORE_POS
         use_vel = not mask & IGNORE_VEL
         yaw_v = None if mask & IGNORE_YAW else yaw
@@ -170,7 +176,7 @@ class InputService:
             return
         q = [v / n for v in q]
         climb_up = (thrust - 0.5) * 2.0 * self.link.ap.param_m("PILOT_SPEED_UP")
-        self.link.ap.mode_obj.set_attitude(q, -climb_up)
+        self._controller().set_attitude(q, -climb_up)
 
     # -- pilot ------------------------------------------------------------------------------
     def manual_control(self, peer, msg) -> None:

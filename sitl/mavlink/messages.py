@@ -16,6 +16,7 @@ from autopilot import Mode
 from autopilot.copter.arming import prearm_failures
 from autopilot.layout import (M_IMU, S_EUL_TGT, S_GYROF, S_POS_TGT, S_THR_OUT, S_VEL_TGT)
 from sitl.mavlink.codec import mavlink
+from sitl.mavlink.devices import gimbal_device_attitude_status
 from sitl.mavlink.state import VehicleLink, clamp_int, deg_e7
 
 M = mavlink
@@ -360,5 +361,6 @@ BUILDERS = {
     "HIL_STATE_QUATERNION": hil_state_quaternion, "HOME_POSITION": home_position,
     "GPS_GLOBAL_ORIGIN": gps_global_origin, "EKF_STATUS_REPORT": ekf_status_report,
     "POSITION_TARGET_LOCAL_NED": position_target_local_ned,
+    "GIMBAL_DEVICE_ATTITUDE_STATUS": gimbal_device_attitude_status,
 }
 BUILDER_BY_ID = {getattr(M, f"MAVLINK_MSG_ID_{name}"): fn for name, fn in BUILDERS.items()}

@@ -9,6 +9,7 @@ from autopilot.mission import MissionItem
 from sitl.simulation import SimConfig
 from skyloop.errors import LogError
 from vehicles import GeoPoint, WindSpec
+from vehicles.payload import PayloadSpec
 from vehicles.sensors import SensorSpecs
 from vehicles.sensors.baro import BaroSpec
 from vehicles.sensors.gps import GpsSpec
@@ -36,7 +37,10 @@ def config_from_dict(data: dict) -> SimConfig:
             mag["field_ned_t"] = tuple(mag["field_ned_t"])
         sensors = SensorSpecs(imu=ImuSpec(**s["imu"]), baro=BaroSpec(**s["baro"]),
                               mag=MagSpec(**mag), gps=GpsSpec(**s["gps"]))
-        return SimConfig(home=home, wind=WindSpec(**wind, gust=gust), sensors=sensors, **d)
+        payload = d.pop("payload", None)
+        if payload is not None:
+            payload = PayloadSpec(**{**payload, "inertia_kg_m2": tuple(payload["inertia_kg_m2"])})
+        return SimConfig(home=home, wind=WindSpec(**wind, gust=gust), sensors=sensors, payload=payload, **d)
     except (KeyError, TypeError, ValueError) as exc:
         raise LogError(f"recorded simulation config does not fit this skyloop version: {exc}") from None
 

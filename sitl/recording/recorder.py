@@ -32,6 +32,7 @@ from pathlib import Path
 
 from sitl.recording import channels as C
 from sitl.recording import foxglove_json as FJ
+from sitl.recording import photos as PH
 from sitl.recording.config import config_to_dict, items_to_list, to_json
 from sitl.recording.encoder import BatchData, EncoderConfig, encode_packet
 from sitl.recording.pipeline import LocalPipeline, PipelineResult, ProcessPipeline, fork_available
@@ -60,7 +61,8 @@ def channel_specs(sim) -> dict[str, ChannelSpec]:
                                 ("/log", "foxglove.Log", FJ.LOG), ("/events", "skyloop.Event", FJ.EVENT),
                                 ("/params", "skyloop.Parameter", FJ.PARAMETER),
                                 ("/mission", "skyloop.Mission", FJ.MISSION),
-                                ("/autopilot/origin", "skyloop.Origin", FJ.ORIGIN)):
+                                ("/autopilot/origin", "skyloop.Origin", FJ.ORIGIN),
+                                (PH.TOPIC, "skyloop.Photo", PH.SCHEMA)):
         specs[topic] = ChannelSpec(topic, name, "jsonschema", schema, "json")
     for topic in ("/mavlink/out", "/mavlink/in"):
         specs[topic] = ChannelSpec(topic, "skyloop/MavlinkPacket", "ros1msg", MAVLINK_STRUCT, "ros1")
@@ -126,6 +128,7 @@ class Recorder:
         sim.observe(self.sampler_tick, C.STATE_PERIOD_US)
         sim.autopilot.on_event(self._on_event)
         sim.autopilot.params.on_change(self._on_param)
+        sim.devices.on_photo(lambda photo: self._add(PH.TOPIC, photo.t_us, PH.encode(photo)))
         self._next_flush_us = t0 + self.batch_period_us
         atexit.register(self._close_at_exit)        # a program that forgets close() loses nothing
 

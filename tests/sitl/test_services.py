@@ -923,7 +923,7 @@ def test_preflight_calibration_and_unknown_commands(h, cmd):
     cmd(h, M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     assert cmd(h, M.MAV_CMD_PREFLIGHT_CALIBRATION, 1).result == M.MAV_RESULT_TEMPORARILY_REJECTED
     assert cmd(h, 31000).result == M.MAV_RESULT_UNSUPPORTED
-    assert cmd(h, M.MAV_CMD_DO_DIGICAM_CONTROL).result == M.MAV_RESULT_UNSUPPORTED
+    assert cmd(h, M.MAV_CMD_DO_SET_CAM_TRIGG_INTERVAL).result == M.MAV_RESULT_UNSUPPORTED   # ArduPilot has no handler
 
 
 def test_commands_for_another_vehicle_get_no_ack(h):

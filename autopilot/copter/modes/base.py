@@ -101,6 +101,13 @@ class FlightMode:
         """The destination being flown to (autopilot.location.Location), or None."""
         return None
 
+    def pause(self) -> bool:
+        """DO_PAUSE_CONTINUE: stop on the path (True if this mode can)."""
+        return False
+
+    def resume(self) -> bool:
+        return False
+
     # -- pilot input -----------------------------------------------------
     def pilot_lean(self) -> tuple[float, float]:
         amax = math.radians(self.params["ANGLE_MAX"] / 100.0)
