@@ -31,7 +31,8 @@ from autopilot.io import EventKind
 from autopilot.mission import (NAV_LAND, NAV_RETURN_TO_LAUNCH, NAV_TAKEOFF, NAV_WAYPOINT,
                                RELATIVE_FRAMES, MissionItem)
 from sitl import argtypes
-from sitl.missionfile import load_mission, save_mission
+from sitl.mavlink.mission import fence_regions
+from sitl.missionfile import load_plan, save_mission
 from sitl.simulation import SimConfig, Simulation
 from skyloop.errors import MissionError, SkyloopError
 from vehicles import GeoPoint, WindSpec
@@ -114,20 +115,25 @@ def _truth_targets(sim: Simulation, items: list[MissionItem], home_true: np.ndar
 
 def fly(items: list[MissionItem], config: SimConfig, timeout_s: float = 900.0,
         fail_motor: tuple[int, float] | None = None, recorder=None,
-        command_line: list[str] | None = None) -> FlightReport:
+        command_line: list[str] | None = None, fence: list[MissionItem] = (),
+        sim_hook=None) -> FlightReport:
     """Fly ``items`` (seq 0 = home) on a new simulation; see the module docstring.
 
     ``recorder``: a :class:`sitl.recording.Recorder` to attach to the simulation (the
-    caller closes it); it gets what re-simulating the flight needs as metadata."""
+    caller closes it); it gets what re-simulating the flight needs as metadata.  ``fence``:
+    a plan's fence items (inclusion regions round home, FENCE_ENABLE decides whether they
+    act); ``sim_hook(sim)``: called once the simulation exists (tests watch it)."""
     sim = Simulation(config)
     if fail_motor is not None and not 1 <= fail_motor[0] <= sim.model.n_inputs:
         raise SkyloopError(f"--fail-motor: motor {fail_motor[0]} does not exist; {sim.spec.name} "
                            f"has motors 1-{sim.model.n_inputs}")
     if recorder is not None:
-        _attach_recorder(recorder, sim, items, config, timeout_s, fail_motor, command_line)
+        _attach_recorder(recorder, sim, items, config, timeout_s, fail_motor, command_line, fence)
     ap = sim.autopilot
     notes: list[str] = []
     ap.mission.replace(items)
+    if sim_hook is not None:
+        sim_hook(sim)
     if not sim.wait_ready(60.0):
         return FlightReport(config.vehicle, Exit.ARM_REFUSED, [], 0.0, None, 0.0, sim.time_s, True,
                             False, notes=["no position estimate within 60 s"])
@@ -136,6 +142,8 @@ def fly(items: list[MissionItem], config: SimConfig, timeout_s: float = 900.0,
     by_seq = {r.seq: r for r in reports}
     ap.set_mode(Mode.GUIDED)
     armed = ap.arm()
+    if fence:
+        ap.failsafe.regions = fence_regions(list(fence), ap.home)
     if not armed.ok:
         return FlightReport(config.vehicle, Exit.ARM_REFUSED, reports, 0.0, None, 0.0, sim.time_s,
                             True, False, notes=[f"arming refused: {armed.reason}"])
@@ -201,16 +209,18 @@ def fly(items: list[MissionItem], config: SimConfig, timeout_s: float = 900.0,
     pos = sim.aircraft.position_ned
     landing_error = float(math.hypot(*(pos[0:2] - landing_target[0:2]))) if not ap.armed else None
     flight_time = sim.time_s - t_arm
+    notes += sim.devices.notes
     return FlightReport(config.vehicle, exit_reason, reports, max_tilt, landing_error, flight_time,
                         sim.time_s, not ap.armed, mission_done or _last_nav_reached(reports),
                         events, notes)
 
 
 def _attach_recorder(recorder, sim: Simulation, items: list[MissionItem], config: SimConfig,
-                     timeout_s: float, fail_motor, command_line) -> None:
+                     timeout_s: float, fail_motor, command_line, fence=()) -> None:
     from sitl.recording.config import items_to_list, to_json
     fly_meta = {"mission": to_json(items_to_list(items)), "timeout_s": repr(float(timeout_s)),
-                "fail_motor": to_json(list(fail_motor) if fail_motor else None)}
+                "fail_motor": to_json(list(fail_motor) if fail_motor else None),
+                "fence": to_json(items_to_list(list(fence)))}
     recorder.attach(sim, config=config, command_line=command_line, metadata={"fly": fly_meta},
                     attachments=[("mission.waypoints", "text/plain", _mission_text(items).encode())])
 
@@ -254,7 +264,7 @@ def _parse_fail(text: str) -> tuple[int, float]:
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--vehicle", default="quad-x")
-    p.add_argument("--mission", required=True, help="QGC WPL 110 mission file (seq 0 = home)")
+    p.add_argument("--mission", required=True, help="QGC WPL 110 or QGroundControl .plan mission file")
     p.add_argument("--wind", default=None, metavar="SPEED,DIR_DEG", help="steady wind, m/s from degrees")
     p.add_argument("--turbulence", default="none", metavar="LEVEL",
                    help="none, light, moderate, severe (MIL-F-8785C) or W20 in m/s")
@@ -269,11 +279,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     log.add_argument("--no-log", dest="no_log", action="store_true", help="do not record the flight")
 
 
-def _fly_recorded(items, config: SimConfig, args: argparse.Namespace, fail) -> tuple[FlightReport, Path]:
+def _fly_recorded(items, config: SimConfig, args: argparse.Namespace, fail,
+                  fence=()) -> tuple[FlightReport, Path]:
     from sitl.recording import Recorder, finalise_on_signals
     path = Path(args.log) if args.log else default_log_path(args.vehicle)
     with finalise_on_signals(), Recorder.to_file(path, kind="fly", telemetry=True) as rec:
-        report = fly(items, config, args.timeout, fail, recorder=rec, command_line=sys.argv)
+        report = fly(items, config, args.timeout, fail, recorder=rec, command_line=sys.argv, fence=fence)
         rec.close({"report": report.to_dict(), "ended": "completed"})
     if rec.failed:
         print(f"skyloop fly: warning: the flight log {path} is incomplete (write failed)", file=sys.stderr)
@@ -282,7 +293,8 @@ def _fly_recorded(items, config: SimConfig, args: argparse.Namespace, fail) -> t
 
 def cmd_fly(args: argparse.Namespace) -> int:
     try:
-        items = load_mission(args.mission)
+        plan = load_plan(args.mission)
+        items = plan.mission
     except MissionError as exc:
         print(f"skyloop fly: error: {exc}", file=sys.stderr)
         return 2
@@ -297,9 +309,9 @@ def cmd_fly(args: argparse.Namespace) -> int:
     fail = _parse_fail(args.fail_motor) if args.fail_motor else None
     log_path = None
     if args.no_log:
-        report = fly(items, config, args.timeout, fail)
+        report = fly(items, config, args.timeout, fail, fence=plan.fence)
     else:
-        report, log_path = _fly_recorded(items, config, args, fail)
+        report, log_path = _fly_recorded(items, config, args, fail, plan.fence)
     if args.json:
         print(json.dumps(report.to_dict(), indent=2))
     else:

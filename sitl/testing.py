@@ -36,7 +36,9 @@ from pymavlink import mavutil
 
 from autopilot import Mode
 from sitl.mavlink.links import UdpOutLink
-from sitl.missionfile import load_mission
+from autopilot.mission import MissionItem, xy_is_latlon
+from sitl.mavlink.mission import item_from_msg
+from sitl.missionfile import load_mission, load_plan
 from sitl.server import ServerConfig, SitlServer
 from skyloop.errors import SkyloopError
 
@@ -141,22 +143,54 @@ class SitlClient:
         return self.recv("HEARTBEAT", timeout,
                          lambda m: m.get_srcComponent() == 1 and not m.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED)
 
-    def upload_mission(self, items_or_path, timeout: float = 20.0) -> int:
-        """Upload a QGC WPL file or MissionItem list (seq 0 = home); returns the MISSION_ACK type."""
+    def upload_mission(self, items_or_path, timeout: float = 20.0,
+                       mission_type: int = M.MAV_MISSION_TYPE_MISSION) -> int:
+        """Upload a mission file (QGC WPL or .plan: its mission) or a MissionItem list (seq 0 =
+        home for a mission) as ``mission_type``; returns the MISSION_ACK type."""
         items = load_mission(items_or_path) if isinstance(items_or_path, (str, Path)) else items_or_path
         ts, tc = self.mav.target_system, self.mav.target_component
-        self.mav.mav.mission_count_send(ts, tc, len(items), M.MAV_MISSION_TYPE_MISSION)
+        self.mav.mav.mission_count_send(ts, tc, len(items), mission_type)
         end = time.monotonic() + timeout
         while time.monotonic() < end:
-            msg = self.recv(["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], end - time.monotonic())
+            msg = self.recv(["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], end - time.monotonic(),
+                            lambda m: getattr(m, "mission_type", 0) == mission_type)
             if msg.get_type() == "MISSION_ACK":
                 return msg.type
             it = items[msg.seq]
+            if xy_is_latlon(it.command):
+                x, y = int(round(it.x * 1e7)), int(round(it.y * 1e7))
+            else:
+                x, y = int(round(it.x)), int(round(it.y))
             self.mav.mav.mission_item_int_send(ts, tc, it.seq, it.frame, it.command, 0, it.autocontinue,
-                                               it.param1, it.param2, it.param3, it.param4,
-                                               int(round(it.x * 1e7)), int(round(it.y * 1e7)), it.z,
-                                               M.MAV_MISSION_TYPE_MISSION)
+                                               it.param1, it.param2, it.param3, it.param4, x, y, it.z,
+                                               mission_type)
         raise SitlTimeout("mission upload did not finish")
+
+    def upload_plan(self, path, timeout: float = 20.0) -> dict[str, int]:
+        """Upload a mission file's mission, and a .plan's fence and rally points when it has
+        them, as QGroundControl does; returns the MISSION_ACK type of each list sent."""
+        plan = load_plan(path)
+        acks = {"mission": self.upload_mission(plan.mission, timeout)}
+        if plan.fence:
+            acks["fence"] = self.upload_mission(plan.fence, timeout, M.MAV_MISSION_TYPE_FENCE)
+        if plan.rally:
+            acks["rally"] = self.upload_mission(plan.rally, timeout, M.MAV_MISSION_TYPE_RALLY)
+        return acks
+
+    def download_mission(self, mission_type: int = M.MAV_MISSION_TYPE_MISSION,
+                         timeout: float = 20.0) -> list[MissionItem]:
+        """Download a list with MISSION_REQUEST_INT, as QGroundControl and MAVProxy do after
+        an upload; acknowledges it at the end."""
+        ts, tc = self.mav.target_system, self.mav.target_component
+        self.mav.mav.mission_request_list_send(ts, tc, mission_type)
+        count = self.recv("MISSION_COUNT", timeout, lambda m: m.mission_type == mission_type).count
+        items = []
+        for seq in range(count):
+            self.mav.mav.mission_request_int_send(ts, tc, seq, mission_type)
+            msg = self.recv("MISSION_ITEM_INT", timeout, lambda m: m.seq == seq and m.mission_type == mission_type)
+            items.append(item_from_msg(msg))
+        self.mav.mav.mission_ack_send(ts, tc, M.MAV_MISSION_ACCEPTED, mission_type)
+        return items
 
     def get_param(self, name: str, timeout: float = 5.0) -> float:
         self.mav.mav.param_request_read_send(self.mav.target_system, self.mav.target_component,

@@ -80,9 +80,12 @@ class Gimbal:
         """Turn each joint toward its target at most ``rate_max_rad_s``, within its range."""
         s = self.spec
         step = s.rate_max_rad_s * dt
+        joints = self.joints_rad
         for i, (lo, hi) in enumerate((s.roll_range_rad, s.pitch_range_rad, s.yaw_range_rad)):
             goal = min(max(float(target_rad[i]), lo), hi)
-            self.joints_rad[i] += max(-step, min(step, goal - self.joints_rad[i]))
+            now = float(joints[i])
+            if goal != now:
+                joints[i] = now + max(-step, min(step, goal - now))
 
     def camera_dcm(self, body_q) -> np.ndarray:
         """Camera -> NED rotation given the vehicle's attitude quaternion [w, x, y, z]."""

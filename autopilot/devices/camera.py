@@ -71,7 +71,8 @@ class Camera:
 
     # -- loop ----------------------------------------------------------------------------
     def update(self) -> None:
-        if not self.present:
+        if not self.present or (self.interval_s == 0.0 and self.params["CAM1_TRIGG_DIST"] <= 0
+                                and self.last_location is None):
             return
         ap = self.ap
         if self.interval_s > 0 and self.remaining != 0 and ap.time_s - self.last_shot_s >= self.interval_s - 1e-9:

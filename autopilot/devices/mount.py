@@ -22,19 +22,22 @@ from autopilot.location import Location
 DEG = math.pi / 180.0
 
 
-def dcm_321(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """Rotation body -> earth of 3-2-1 Euler angles (rad)."""
+def dcm_321(roll: float, pitch: float, yaw: float) -> tuple[tuple[float, ...], ...]:
+    """Rotation body -> earth of 3-2-1 Euler angles (rad), rows (plain floats: this runs
+    every slow-loop tick, where NumPy's per-call cost would dominate a 3x3)."""
     cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch),
                               math.cos(yaw), math.sin(yaw))
-    return np.array([[cp * cy, sr * sp * cy - cr * sy, cr * sp * cy + sr * sy],
-                     [cp * sy, sr * sp * sy + cr * cy, cr * sp * sy - sr * cy],
-                     [-sp, sr * cp, cr * cp]])
+    return ((cp * cy, sr * sp * cy - cr * sy, cr * sp * cy + sr * sy),
+            (cp * sy, sr * sp * sy + cr * cy, cr * sp * sy - sr * cy),
+            (-sp, sr * cp, cr * cp))
 
 
-def euler_321(r: np.ndarray) -> tuple[float, float, float]:
-    """(roll, pitch, yaw) rad of a rotation matrix."""
-    return (math.atan2(r[2, 1], r[2, 2]), -math.asin(max(-1.0, min(1.0, r[2, 0]))),
-            math.atan2(r[1, 0], r[0, 0]))
+def relative_euler_321(body: tuple, camera: tuple) -> tuple[float, float, float]:
+    """(roll, pitch, yaw) rad of body^T camera: the camera's attitude seen from the body."""
+    def element(i: int, j: int) -> float:
+        return body[0][i] * camera[0][j] + body[1][i] * camera[1][j] + body[2][i] * camera[2][j]
+    return (math.atan2(element(2, 1), element(2, 2)), -math.asin(max(-1.0, min(1.0, element(2, 0)))),
+            math.atan2(element(1, 0), element(0, 0)))
 
 
 def look_angles(here: Location, target: Location) -> tuple[float, float]:
@@ -106,7 +109,6 @@ class Mount:
     def earth_target(self, dt: float) -> tuple[float, float, float | None, float]:
         """(roll, pitch, earth yaw or None, body yaw) the camera should have now."""
         ap = self.ap
-        here = ap.location
         if self.mode in (self.RETRACT, self.NEUTRAL):
             return 0.0, 0.0, None, 0.0
         if self.mode == self.MAVLINK_TARGETING:
@@ -120,7 +122,8 @@ class Mount:
             target = self.roi if self.wpnext_offset is None else ap.mode_obj.next_wp_location()
         elif self.mode == self.HOME_LOCATION:
             target = ap.home
-        if target is None or here is None:
+        here = ap.location if target is not None else None
+        if here is None:
             return 0.0, 0.0, None, 0.0
         pitch, yaw = look_angles(here, target)
         if self.wpnext_offset is not None:
@@ -134,8 +137,8 @@ class Mount:
         roll_ef, pitch_ef, yaw_ef, yaw_bf = self.earth_target(dt)
         v_roll, v_pitch, v_yaw = self.ap.euler
         cam_yaw = yaw_ef if yaw_ef is not None else v_yaw + yaw_bf
-        joint = dcm_321(v_roll, v_pitch, v_yaw).T @ dcm_321(roll_ef, pitch_ef, cam_yaw)
-        j_roll, j_pitch, j_yaw = euler_321(joint)
+        j_roll, j_pitch, j_yaw = relative_euler_321(dcm_321(v_roll, v_pitch, v_yaw),
+                                                    dcm_321(roll_ef, pitch_ef, cam_yaw))
         prm = self.params
         self.joint_target_rad[:] = (
             min(max(j_roll, prm["MNT1_ROLL_MIN"] * DEG), prm["MNT1_ROLL_MAX"] * DEG),

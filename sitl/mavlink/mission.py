@@ -20,8 +20,8 @@ from dataclasses import dataclass, replace
 
 from autopilot import Mode
 from autopilot.location import Location
-from autopilot.mission import (FENCE_CIRCLE_INCLUSION, FENCE_POLYGON_INCLUSION, NAV_LAND, NAV_TAKEOFF,
-                               NAV_WAYPOINT, MissionItem, MissionItemError, item_problem, validate)
+from autopilot.mission import (COMMANDS, FENCE_CIRCLE_INCLUSION, FENCE_POLYGON_INCLUSION, MissionItem,
+                               MissionItemError, item_problem, validate, xy_is_latlon, zero_unset_params)
 from autopilot.copter.failsafe import FenceRegion
 from sitl.mavlink.codec import mavlink as M
 from sitl.mavlink.messages import mission_current
@@ -40,9 +40,6 @@ FIELD_RESULT = {"command": M.MAV_MISSION_UNSUPPORTED, "frame": M.MAV_MISSION_UNS
                 "value": M.MAV_MISSION_INVALID}
 
 
-# commands whose param4 (yaw) may be NaN, "unchanged" (AP_Mission::sanity_check_params);
-# ArduCopter does not store it, so it reads back as 0
-NAN_PARAM4_OK = {NAV_WAYPOINT, NAV_LAND, NAV_TAKEOFF}
 PARAM_RESULTS = (M.MAV_MISSION_INVALID_PARAM1, M.MAV_MISSION_INVALID_PARAM2,
                  M.MAV_MISSION_INVALID_PARAM3, M.MAV_MISSION_INVALID_PARAM4)
 
@@ -65,23 +62,26 @@ class Upload:
 
 
 def item_from_msg(msg) -> MissionItem:
-    """MISSION_ITEM_INT (x/y in degE7) or MISSION_ITEM (degrees) -> MissionItem."""
-    if msg.get_type() == "MISSION_ITEM_INT":
+    """MISSION_ITEM_INT (x/y in degE7, or as they are for the commands whose x/y are not
+    coordinates) or MISSION_ITEM (degrees) -> MissionItem; the NaN "unchanged" params a
+    command allows (a waypoint's yaw) read back as 0, as ArduCopter does not store them."""
+    if msg.get_type() == "MISSION_ITEM_INT" and xy_is_latlon(msg.command):
         x, y = msg.x / 1e7, msg.y / 1e7
     else:
         x, y = float(msg.x), float(msg.y)
-    p4 = float(msg.param4)
-    if math.isnan(p4) and msg.command in NAN_PARAM4_OK:
-        p4 = 0.0
-    return MissionItem(seq=msg.seq, command=msg.command, frame=msg.frame, param1=float(msg.param1),
-                       param2=float(msg.param2), param3=float(msg.param3), param4=p4,
-                       x=x, y=y, z=float(msg.z), current=msg.current, autocontinue=msg.autocontinue)
+    return zero_unset_params(MissionItem(
+        seq=msg.seq, command=msg.command, frame=msg.frame, param1=float(msg.param1),
+        param2=float(msg.param2), param3=float(msg.param3), param4=float(msg.param4),
+        x=x, y=y, z=float(msg.z), current=msg.current, autocontinue=msg.autocontinue))
 
 
 def non_finite_result(item: MissionItem) -> int | None:
     """The MISSION_ACK error for a NaN/inf field (after the allowed NaNs are replaced)."""
-    for value, result in zip((item.param1, item.param2, item.param3, item.param4), PARAM_RESULTS):
-        if not math.isfinite(value):
+    spec = COMMANDS.get(item.command)
+    allowed = spec.nan_params if spec is not None else ()
+    for i, (value, result) in enumerate(zip((item.param1, item.param2, item.param3, item.param4),
+                                            PARAM_RESULTS), 1):
+        if math.isinf(value) or (math.isnan(value) and i not in allowed):
             return result
     for value, result in ((item.x, M.MAV_MISSION_INVALID_PARAM5_X), (item.y, M.MAV_MISSION_INVALID_PARAM6_Y),
                           (item.z, M.MAV_MISSION_INVALID_PARAM7)):
@@ -184,9 +184,13 @@ class MissionService:
         current = 1 if (mission_type == M.MAV_MISSION_TYPE_MISSION
                         and item.seq == self.link.ap.runner.nav_seq) else 0
         if as_int:
+            if xy_is_latlon(item.command):
+                x, y = deg_e7(item.x), deg_e7(item.y)
+            else:
+                x, y = int(round(item.x)), int(round(item.y))
             return enc.mission_item_int(sysid, compid, item.seq, item.frame, item.command, current,
                                         item.autocontinue, item.param1, item.param2, item.param3,
-                                        item.param4, deg_e7(item.x), deg_e7(item.y), item.z, mission_type)
+                                        item.param4, x, y, item.z, mission_type)
         return enc.mission_item(sysid, compid, item.seq, item.frame, item.command, current,
                                 item.autocontinue, item.param1, item.param2, item.param3,
                                 item.param4, item.x, item.y, item.z, mission_type)

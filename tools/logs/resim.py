@@ -94,12 +94,13 @@ def resimulate_fly(cfg: dict) -> list[np.ndarray]:
         items = items_from_list(json.loads(fly_meta["mission"]))
         timeout_s = float(fly_meta["timeout_s"])
         fail = json.loads(fly_meta.get("fail_motor", "null"))
+        fence = items_from_list(json.loads(fly_meta.get("fence", "[]")))
     except (KeyError, ValueError) as exc:
         raise LogError(f"recording lacks the fly options needed to re-simulate: {exc}") from None
     config = config_from_dict(cfg["sim_config"])
     sink = TruthSink()
     with Recorder([sink], kind="fly") as rec:
-        fly(items, config, timeout_s, tuple(fail) if fail else None, recorder=rec)
+        fly(items, config, timeout_s, tuple(fail) if fail else None, recorder=rec, fence=fence)
     return sink.parts
 
 
