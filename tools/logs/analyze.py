@@ -16,6 +16,7 @@ import math
 
 import numpy as np
 
+from tools.logs.photos import format_survey, photos, survey
 from tools.logs.reader import FlightLog
 from tools.logs.series import series
 
@@ -192,7 +193,7 @@ def analyze(flight: FlightLog) -> dict:
     return {"file": str(flight.path), "truncated": flight.truncated, "vehicle": flight.vehicle,
             "flight_time": flight_time(flight), "steps": find_steps(flight),
             "tracking": tracking_per_leg(flight), "estimator": estimator_error(flight),
-            "battery": battery(flight)}
+            "battery": battery(flight), "photos": survey(photos(flight))}
 
 
 def format_analysis(a: dict) -> str:
@@ -219,6 +220,7 @@ def format_analysis(a: dict) -> str:
         lines.append(f"  estimator: horizontal rms {e['horizontal_rms_m']:.2f} m (max {e['horizontal_max_m']:.2f}), "
                      f"vertical rms {e['vertical_rms_m']:.2f} m, velocity rms {e['velocity_rms_m_s']:.3f} m/s, "
                      f"attitude rms roll {att['roll']:.2f} pitch {att['pitch']:.2f} yaw {att['yaw']:.2f} deg")
+    lines += format_survey(a.get("photos", {}))
     b = a["battery"]
     if b:
         lines.append(f"  battery: used {b['used_mah']:.0f} mAh ({b['energy_wh']:.1f} Wh), voltage "

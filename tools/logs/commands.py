@@ -123,12 +123,14 @@ def add_export_args(p: argparse.ArgumentParser) -> None:
     _add_file(p)
     p.add_argument("--csv", default=None, metavar="DIR", help="one CSV file per channel")
     p.add_argument("--tlog", default=None, metavar="OUT.tlog", help="the MAVLink stream as a MAVProxy tlog")
+    p.add_argument("--geotags", default=None, metavar="FILE.csv",
+                   help="photo positions: the geotags the autopilot reported, and the truth")
 
 
 def cmd_export(args: argparse.Namespace) -> int:
     from tools.logs.export import export_csv, export_tlog
-    if not args.csv and not args.tlog:
-        raise LogError("export: give --csv DIR and/or --tlog OUT.tlog")
+    if not args.csv and not args.tlog and not args.geotags:
+        raise LogError("export: give --csv DIR, --tlog OUT.tlog and/or --geotags FILE.csv")
     flight = open_log(args.file)
     _warn(flight)
     if args.csv:
@@ -137,4 +139,8 @@ def cmd_export(args: argparse.Namespace) -> int:
     if args.tlog:
         n = export_tlog(flight, Path(args.tlog))
         print(f"{n} packets in {args.tlog}")
+    if args.geotags:
+        from tools.logs.photos import export_geotags
+        n = export_geotags(flight, Path(args.geotags))
+        print(f"{n} photos in {args.geotags}")
     return 0
