@@ -268,7 +268,8 @@ def position_z_nb(st: np.ndarray, g: np.ndarray, sp: np.ndarray, v_mode: int, dt
     # the acceleration limit bounds the P demand (the kinematic target, ArduPilot's
     # PILOT_ACCEL_Z); the integrator is the thrust model's error -- a wrong hover estimate,
     # the airframe's drag at speed -- and adds on top, as ArduPilot's accel-loop I term does
-    acc_d = max(-acc_lim, min(acc_lim, g[G_VELZ_P] * err)) + integ
+    acc_p = max(-acc_lim, min(acc_lim, g[G_VELZ_P] * err))
+    acc_d = acc_p + integ
     st[S_ACC_TGT + 2] = acc_d
     hover = st[S_HOVER_THR]
     level = hover * (GRAVITY - acc_d) / GRAVITY         # the thrust demand before tilt boost
@@ -276,8 +277,11 @@ def position_z_nb(st: np.ndarray, g: np.ndarray, sp: np.ndarray, v_mode: int, dt
     _update_lean_limit(st, level, dt)
     # learn the hover thrust while holding height level (ArduPilot's MOT_HOVER_LEARN in
     # Copter::update_throttle_hover: climb rate under 0.5 m/s and roll, pitch within 5 deg
-    # -- in fast forward flight the airframe's drag carries part of the weight); 2 s filter
-    if g[G_HOVER_LEARN] > 0.0 and abs(st[S_VEL + 2]) < 0.5 and abs(acc_d) < 0.5 and \
+    # -- in fast forward flight the airframe's drag carries part of the weight); 2 s filter.
+    # Not accelerating means the kinematic demand (P), not the integrator: after a change of
+    # mass (a payload dropped) the integrator carries the difference until the estimate has
+    # learnt it, as ArduPilot learns from its throttle output whatever its I term holds
+    if g[G_HOVER_LEARN] > 0.0 and abs(st[S_VEL + 2]) < 0.5 and abs(acc_p) < 0.5 and \
             abs(roll) < HOVER_LEARN_TILT_RAD and abs(pitch) < HOVER_LEARN_TILT_RAD:
         target = st[S_THRUST] * tilt
         st[S_HOVER_THR] += (target - hover) * dt / 2.0

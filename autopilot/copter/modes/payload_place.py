@@ -104,7 +104,11 @@ class PayloadPlace(Nav):
             self.state = State.ASCENT
             return
         thrust = float(ap.st[S_THRUST])
-        if ap.st[S_VEL_TGT + 2] < DESCENT_ESTABLISHED * self.descent_speed:
+        # the descent is steady once the target reached its rate -- and, before the thrust is
+        # calibrated, the vehicle too (the thrust dips while it still accelerates downward)
+        calibrated = now - self.established_s >= THRUST_CAL_S
+        speed = ap.st[S_VEL_TGT + 2] if calibrated else min(ap.st[S_VEL_TGT + 2], ap.velocity_ned[2])
+        if speed < DESCENT_ESTABLISHED * self.descent_speed:
             self.established_s = now                         # not yet at the descent rate
         elif now - self.established_s < THRUST_CAL_S:
             self.descent_thrust = min(self.descent_thrust, thrust)
