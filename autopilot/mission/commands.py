@@ -45,17 +45,16 @@ class Command:
     """One mission command as AP_Mission stores it.
 
     ``location``: x/y/z are latitude/longitude/altitude in the item's frame (ArduPilot's
-    ``stored_in_location``: the position is checked and the frame must be a global one).
-    ``raw_xy``: x/y carry numbers that are not coordinates (a shooting command, angle
-    offsets), sent as they are in MISSION_ITEM_INT instead of as degE7 (AP_Mission's
-    exceptions in ``convert_MISSION_ITEM_to_MISSION_ITEM_INT``).  ``nan_params``: the
-    params (1-4) that may be NaN, "unchanged" (``sanity_check_params``)."""
+    ``stored_in_location``: the position is checked and the frame must be a global one);
+    the other commands' x/y carry plain numbers (a shooting command, angle offsets, flags),
+    sent as they are in MISSION_ITEM_INT -- as MAVProxy does (MAVLink's ``hasLocation``)
+    and QGroundControl for its MAV_FRAME_MISSION items.  ``nan_params``: the params (1-4)
+    that may be NaN, "unchanged" (``sanity_check_params``)."""
 
     id: int
     name: str
     kind: str
     location: bool = False
-    raw_xy: bool = False
     nan_params: tuple[int, ...] = ()
 
 
@@ -82,7 +81,7 @@ COMMANDS: dict[int, Command] = _table(
     Command(NAV_PAYLOAD_PLACE, "PAYLOAD_PLACE", NAV, location=True),
     Command(NAV_SET_YAW_SPEED, "SET_YAW_SPEED", NAV),
     Command(NAV_SCRIPT_TIME, "SCRIPT_TIME", NAV),
-    Command(NAV_ATTITUDE_TIME, "ATTITUDE_TIME", NAV, raw_xy=True),
+    Command(NAV_ATTITUDE_TIME, "ATTITUDE_TIME", NAV),
     Command(CONDITION_DELAY, "CONDITION_DELAY", CONDITION),
     Command(CONDITION_DISTANCE, "CONDITION_DISTANCE", CONDITION),
     Command(CONDITION_YAW, "CONDITION_YAW", CONDITION),
@@ -99,11 +98,11 @@ COMMANDS: dict[int, Command] = _table(
     Command(DO_PAUSE_CONTINUE, "DO_PAUSE_CONTINUE", DO),
     Command(DO_SET_REVERSE, "DO_SET_REVERSE", DO),
     Command(DO_SET_ROI_LOCATION, "DO_SET_ROI_LOCATION", DO, location=True),
-    Command(DO_SET_ROI_WPNEXT_OFFSET, "DO_SET_ROI_WPNEXT_OFFSET", DO, raw_xy=True),
+    Command(DO_SET_ROI_WPNEXT_OFFSET, "DO_SET_ROI_WPNEXT_OFFSET", DO),
     Command(DO_SET_ROI_NONE, "DO_SET_ROI_NONE", DO),
     Command(DO_SET_ROI, "DO_SET_ROI", DO, location=True),
-    Command(DO_DIGICAM_CONFIGURE, "DO_DIGICAM_CONFIGURE", DO, raw_xy=True),
-    Command(DO_DIGICAM_CONTROL, "DO_DIGICAM_CONTROL", DO, raw_xy=True),
+    Command(DO_DIGICAM_CONFIGURE, "DO_DIGICAM_CONFIGURE", DO),
+    Command(DO_DIGICAM_CONTROL, "DO_DIGICAM_CONTROL", DO),
     Command(DO_MOUNT_CONTROL, "DO_MOUNT_CONTROL", DO),
     Command(DO_SET_CAM_TRIGG_DIST, "DO_SET_CAM_TRIGG_DIST", DO),
     Command(DO_FENCE_ENABLE, "DO_FENCE_ENABLE", DO),
@@ -120,7 +119,7 @@ COMMANDS: dict[int, Command] = _table(
     Command(SET_CAMERA_ZOOM, "SET_CAMERA_ZOOM", DO),
     Command(SET_CAMERA_FOCUS, "SET_CAMERA_FOCUS", DO),
     Command(SET_CAMERA_SOURCE, "SET_CAMERA_SOURCE", DO),
-    Command(DO_GIMBAL_MANAGER_PITCHYAW, "DO_GIMBAL_MANAGER_PITCHYAW", DO, raw_xy=True),
+    Command(DO_GIMBAL_MANAGER_PITCHYAW, "DO_GIMBAL_MANAGER_PITCHYAW", DO),
     Command(IMAGE_START_CAPTURE, "IMAGE_START_CAPTURE", DO),
     Command(IMAGE_STOP_CAPTURE, "IMAGE_STOP_CAPTURE", DO),
     Command(VIDEO_START_CAPTURE, "VIDEO_START_CAPTURE", DO),
@@ -144,4 +143,4 @@ def command_name(cmd_id: int) -> str:
 def xy_is_latlon(cmd_id: int) -> bool:
     """Whether MISSION_ITEM_INT x/y of this command are degE7 coordinates."""
     c = COMMANDS.get(cmd_id)
-    return c is None or not c.raw_xy
+    return c is None or c.location

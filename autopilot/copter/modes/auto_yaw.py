@@ -18,6 +18,8 @@ import numpy as np
 DEFAULT_SLEW_DEG_S = 60.0      # ATC_SLEW_YAW default (6000 cdeg/s): CONDITION_YAW at rate 0
 REACHED_DEG = 2.0              # AutoYaw::reached_fixed_yaw_target: within 2 degrees
 ROI_MIN_DIST_M = 1.0           # closer than this to the ROI the heading is held
+WPNEXT_NEAR_M = 5.0            # closer than this to the next waypoint its bearing swings round
+                               # (a pass-through corner): the path's direction takes over
 TRACK_MIN_SPEED_M_S = 0.5      # below this the path's direction is not trusted
 
 
@@ -115,7 +117,9 @@ class AutoYaw:
         if self.mode == YawMode.ROI and self.roi_ned is not None:
             return _bearing(here, self.roi_ned)
         if self.mode == YawMode.WPNEXT and destination_ned is not None:
-            b = _bearing(here, destination_ned)
+            far = float(np.hypot(*(np.asarray(destination_ned)[0:2] - here[0:2]))) > WPNEXT_NEAR_M
+            b = _bearing(here, destination_ned) if far or track_dir is None else \
+                math.atan2(track_dir[1], track_dir[0])
             return None if b is None else b + self.offset_rad
         if self.mode == YawMode.CIRCLE and self.center_ned is not None:
             return _bearing(here, self.center_ned)
