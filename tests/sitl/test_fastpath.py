@@ -37,3 +37,33 @@ def test_fused_tick_is_bit_identical_to_step_by_step(vehicle, wind):
     assert a.autopilot.runner.nav_seq == b.autopilot.runner.nav_seq > 1
     # and it really flew (not two identical sims sitting on the ground)
     assert -a.aircraft.x[2] > 5.0
+
+
+def test_fused_tick_stays_identical_with_devices_working_a_mission():
+    """A payload dropped, the gimbal slewing, photos taken, a circle flown: the simulator's
+    devices act on the slow-loop ticks of both paths alike."""
+    from autopilot.location import Location
+    from autopilot.mission import MissionItem
+    from vehicles.payload import PayloadSpec
+    home = Location(-35.363261, 149.165230, 584.0)
+    c = home.moved(20, 0)
+    items = [MissionItem(0, 16, 0, x=home.lat_deg, y=home.lon_deg, z=home.alt_m), MissionItem(1, 22, z=10),
+             MissionItem(2, 205, 2, param1=-45), MissionItem(3, 206, 2, param1=3),
+             MissionItem(4, 18, 3, param1=1, param3=8, x=c.lat_deg, y=c.lon_deg, z=10),
+             MissionItem(5, 211, 2, param2=0), MissionItem(6, 20)]
+    sims = []
+    for fast in (True, False):
+        sim = Simulation(SimConfig(seed=8, fast_path=fast, payload=PayloadSpec(0.3),
+                                   params={"GRIP_ENABLE": 1, "SERVO9_FUNCTION": 28}))
+        ap = sim.autopilot
+        ap.mission.replace(items)
+        assert sim.wait_ready(60.0)
+        ap.set_mode(Mode.GUIDED)
+        assert ap.arm().ok and ap.set_mode(Mode.AUTO).ok
+        sim.run_for(40.0)
+        sims.append(sim)
+    a, b = sims
+    assert np.array_equal(a.aircraft.x, b.aircraft.x) and np.array_equal(a.autopilot.st, b.autopilot.st)
+    assert np.array_equal(a.devices.gimbal.joints_rad, b.devices.gimbal.joints_rad)
+    assert len(a.devices.photos) == len(b.devices.photos) > 5
+    assert a.devices.payload_state == b.devices.payload_state == "released"
