@@ -27,6 +27,10 @@ class Camera:
         self.last_location: Location | None = None     # where the distance is counted from
         self.interval_s = 0.0                          # time-lapse interval (0: off)
         self.remaining = 0                             # time-lapse photos left (-1: unlimited)
+        # the distance in use: CAM1_TRIGG_DIST, or what DO_SET_CAM_TRIGG_DIST set (as
+        # ArduPilot's set() without a save: a later parameter file keeps CAM1_TRIGG_DIST)
+        self._param_dist = self.params["CAM1_TRIGG_DIST"]
+        self.trigger_distance_m = self._param_dist
 
     @property
     def present(self) -> bool:
@@ -34,8 +38,14 @@ class Camera:
 
     # -- commands ------------------------------------------------------------------------
     def set_trigger_distance(self, distance_m: float) -> None:
-        self.params.set("CAM1_TRIGG_DIST", max(0.0, min(1000.0, distance_m)))
+        self.trigger_distance_m = max(0.0, min(1000.0, distance_m))
         self.last_location = None
+
+    def _distance(self) -> float:
+        """The trigger distance; a change of CAM1_TRIGG_DIST (a ground station) takes over."""
+        if self.params["CAM1_TRIGG_DIST"] != self._param_dist:
+            self._param_dist = self.trigger_distance_m = self.params["CAM1_TRIGG_DIST"]
+        return self.trigger_distance_m
 
     def take_multiple_pictures(self, interval_s: float, count: int) -> None:
         """A photo every ``interval_s`` (at least CAM1_INTRVAL_MIN), ``count`` of them (-1:
@@ -71,7 +81,7 @@ class Camera:
 
     # -- loop ----------------------------------------------------------------------------
     def update(self) -> None:
-        if not self.present or (self.interval_s == 0.0 and self.params["CAM1_TRIGG_DIST"] <= 0
+        if not self.present or (self.interval_s == 0.0 and self._distance() <= 0
                                 and self.last_location is None):
             return
         ap = self.ap
@@ -84,7 +94,7 @@ class Camera:
         """AP_Camera_Backend::update: a photo each CAM1_TRIGG_DIST m of (estimated,
         horizontal) travel from the last one, with a 3D fix, in AUTO if CAM1_AUTO_ONLY."""
         ap = self.ap
-        dist = self.params["CAM1_TRIGG_DIST"]
+        dist = self._distance()
         if dist <= 0:
             self.last_location = None
             return

@@ -177,6 +177,8 @@ def test_condition_distance_holds_the_do_commands_behind_it():
     est = [Location(e.data["lat"], e.data["lon"], 0) for e in shots]
     steps = [a.distance_m(b) for a, b in zip(est, est[1:])]
     assert min(steps) >= 3.0 and max(steps) < 3.0 + 0.25, steps
+    # as ArduPilot's set() without a save: the parameter (and a parameter file) keep theirs
+    assert sim.autopilot.params["CAM1_TRIGG_DIST"] == 0
 
 
 def test_nav_delay_holds_the_given_time():
