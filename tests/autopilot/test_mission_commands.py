@@ -106,6 +106,22 @@ def test_stored_commands_this_vehicle_cannot_act_on_are_skipped_with_a_statustex
     assert sim.autopilot.runner.nav_seq == 6
 
 
+def test_loiter_to_alt_and_attitude_time():
+    items = [HOME_ITEM, MissionItem(1, 22, z=5), at(2, C.NAV_LOITER_TO_ALT, n=15, alt=12),
+             MissionItem(3, C.NAV_ATTITUDE_TIME, 2, param1=4, param2=0, param3=-8, param4=90, x=1.0),
+             at(4, 16, n=0, alt=12)]
+    sim = airborne_auto(items, 0)
+    ap = sim.autopilot
+    assert sim.run_until(lambda s: s.autopilot.runner.nav_seq == 3, 60)
+    assert abs(ap.altitude_above_home_m - 12.0) < 0.3
+    start, t0 = sim.truth_relative_to_autopilot(), sim.time_s
+    assert sim.run_until(lambda s: s.autopilot.runner.nav_seq == 4, 10)
+    assert 4.0 <= sim.time_s - t0 <= 4.1
+    moved = sim.truth_relative_to_autopilot() - start
+    assert moved[1] > 2.0 and moved[2] < -2.0          # pitched down facing east: east; climbing 1 m/s
+    assert abs(math.degrees(sim.aircraft.euler[2]) - 90) < 10
+
+
 def test_servo_relay_and_repeat_events_drive_the_outputs():
     items = [HOME_ITEM, MissionItem(1, 22, z=5), MissionItem(2, C.DO_SET_SERVO, 2, param1=10, param2=1700),
              MissionItem(3, C.DO_SET_SERVO, 2, param1=1, param2=1900),          # a motor output: refused

@@ -1,6 +1,7 @@
 """AUTO: fly the stored mission (see :mod:`autopilot.mission` for the execution rules).
 
-Each navigation command is flown by a handler from :data:`.auto_nav.NAV_HANDLERS`; a stored
+Each navigation command is flown by a handler from :data:`HANDLERS` (:mod:`.auto_nav`,
+:mod:`.auto_nav_altitude`); a stored
 navigation command without one is announced and skipped, as ArduCopter skips a command
 its ``start_command`` refuses.  The do/condition commands run through the mission
 runner's table and reach this mode through the vocabulary of
@@ -18,9 +19,13 @@ from autopilot.io import EventKind, Severity
 from autopilot.location import Location
 from autopilot.mission import MissionItem
 from autopilot.copter.modes.auto_nav import NAV_HANDLERS
+from autopilot.copter.modes.auto_nav_altitude import ALTITUDE_HANDLERS
 from autopilot.copter.modes.auto_yaw import AutoYaw
 from autopilot.copter.modes.base import FlightMode, Mode
 from autopilot.copter.modes.nav_base import Carry, Nav
+
+
+HANDLERS = {**NAV_HANDLERS, **ALTITUDE_HANDLERS}
 
 
 class Auto(FlightMode):
@@ -68,7 +73,7 @@ class Auto(FlightMode):
                 return
             ap.emit(EventKind.MISSION_CURRENT, f"Mission: {item.seq} {item.name}", Severity.INFO,
                     {"seq": item.seq})
-            handler = NAV_HANDLERS.get(item.command)
+            handler = HANDLERS.get(item.command)
             if handler is not None:
                 self.nav = handler(self, item)
                 self.nav.start()
