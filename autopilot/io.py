@@ -34,8 +34,11 @@ class BatteryReading:
 class PilotInput:
     """Normalised sticks: roll/pitch/yaw in [-1, 1], throttle in [0, 1] (0.5 = centre).
 
-    ``time_s`` is when the receiver last delivered a frame; ``present`` is False when the
-    receiver reports no signal (RC failsafe)."""
+    ``time_s`` is when the receiver last delivered a frame (no new frames: the RC failsafe
+    follows RC_FS_TIMEOUT later); ``present`` is False when the receiver reports no signal.
+    ``raw_throttle_us`` is the throttle channel's pulse when it lies below the stick range
+    (ArduPilot SIM_RC_FAIL=2's 950 us, an RC override under 1000 us): the RC failsafe
+    compares the pulse with FS_THR_VALUE."""
 
     roll: float = 0.0
     pitch: float = 0.0
@@ -43,6 +46,12 @@ class PilotInput:
     yaw: float = 0.0
     time_s: float = 0.0
     present: bool = True
+    raw_throttle_us: float | None = None
+
+    @property
+    def throttle_pwm_us(self) -> float:
+        """The throttle channel's pulse, us (1000 + 1000 throttle unless given raw)."""
+        return self.raw_throttle_us if self.raw_throttle_us is not None else 1000.0 + 1000.0 * self.throttle
 
 
 class Severity(IntEnum):
@@ -71,6 +80,7 @@ class EventKind(Enum):
     HOME = "home"
     TEXT = "text"
     PARAM = "param"
+    REBOOT = "reboot"
 
 
 @dataclass(frozen=True)

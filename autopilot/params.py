@@ -141,17 +141,23 @@ PARAMS: tuple[ParamDef, ...] = tuple([
     _p("BATT_LOW_MAH", 0, 0, 100000, "mAh", "low-battery failsafe remaining capacity (0: off)"),
     _p("BATT_CRT_MAH", 0, 0, 100000, "mAh", "critical-battery failsafe remaining capacity (0: off)"),
     _p("BATT_LOW_TIMER", 10, 0, 120, "s", "voltage must stay below the threshold this long", integer=True),
-    _p("BATT_FS_LOW_ACT", 2, 0, 5, "", "low battery action: 0 none, 1 land, 2 RTL", integer=True),
-    _p("BATT_FS_CRT_ACT", 1, 0, 5, "", "critical battery action: 0 none, 1 land, 2 RTL", integer=True),
-    _p("FS_GCS_ENABLE", 0, 0, 5, "", "GCS heartbeat loss action: 0 off (ArduPilot's default), 1 RTL, 5 land", integer=True),
+    _p("BATT_FS_LOW_ACT", 2, 0, 5, "", "low battery action: 0 none, 1 land, 2 RTL, 3 SmartRTL or RTL (RTL), 4 SmartRTL or land (land), 5 terminate", integer=True),
+    _p("BATT_FS_CRT_ACT", 1, 0, 5, "", "critical battery action: as BATT_FS_LOW_ACT", integer=True),
+    _p("FS_GCS_ENABLE", 0, 0, 5, "", "GCS heartbeat loss action: 0 off (ArduPilot's default), 1 RTL, 2 RTL (removed: continue in AUTO), 3 SmartRTL or RTL (RTL), 4 SmartRTL or land (land), 5 land", integer=True),
     _p("FS_GCS_TIMEOUT", 5, 2, 120, "s", "GCS heartbeat timeout"),
-    _p("FS_THR_ENABLE", 1, 0, 5, "", "RC loss action: 0 off, 1 RTL, 3 land", integer=True),
+    _p("FS_THR_ENABLE", 1, 0, 5, "", "RC loss action: 0 off, 1 RTL, 2 RTL (continue in AUTO: FS_OPTIONS), 3 land, 4 SmartRTL or RTL (RTL), 5 SmartRTL or land (land)", integer=True),
+    _p("FS_THR_VALUE", 975, 910, 1100, "PWM", "throttle pulse below which (three frames) the RC failsafe starts", integer=True),
+    _p("RC_FS_TIMEOUT", 1.0, 0.1, 10.0, "s", "RC failsafe this long after the last RC frame"),
+    _p("FS_OPTIONS", 16, 0, 63, "", "bitmask: 1 RC continue in AUTO, 2 GCS continue in AUTO, 4 RC continue in GUIDED, 8 continue landing, 16 GCS continue in pilot-flown modes", integer=True),
     _p("FS_EKF_ACTION", 1, 0, 3, "", "estimator/GPS loss action: 0 off, 1 land", integer=True),
     _p("FENCE_ENABLE", 0, 0, 1, "", "geofence on", integer=True),
     _p("FENCE_TYPE", 3, 0, 7, "", "bit 0 max altitude, bit 1 circle around home, bit 2 polygon", integer=True),
     _p("FENCE_ALT_MAX", 100, 10, 1000, "m", "maximum altitude above home"),
     _p("FENCE_RADIUS", 300, 30, 10000, "m", "maximum distance from home"),
-    _p("FENCE_ACTION", 1, 0, 3, "", "breach action: 0 report only, 1 RTL (or land), 3 land", integer=True),
+    _p("FENCE_ACTION", 1, 0, 5, "", "breach action: 0 report only, 1 RTL or land, 2 land, 3 SmartRTL or RTL (RTL), 4 brake or land, 5 SmartRTL or land (land)", integer=True),
+    # --- statistics (AP_Stats) ---
+    _p("STAT_BOOTCNT", 0, 0, 65535, "", "boots since the statistics were reset (counted by the SITL at each boot)", integer=True),
+    _p("STAT_RESET", 1, 0, 2**31 - 1, "", "time the statistics were reset (ArduPilot: seconds since 2016; 0 resets)", integer=True),
     # --- frame (fixed by the vehicle) ---
     _p("FRAME_CLASS", 1, 0, 15, "", "1 quad, 2 hexa, 3 octa, 5 Y6 (set by the vehicle)", integer=True),
     _p("FRAME_TYPE", 1, 0, 20, "", "0 plus, 1 X (set by the vehicle)", integer=True),
@@ -241,6 +247,10 @@ class ParameterTable:
 
     def on_change(self, fn: Callable[[str, float], None]) -> None:
         self._listeners.append(fn)
+
+    def remove_listener(self, fn: Callable[[str, float], None]) -> None:
+        """Stop calling ``fn`` (an autopilot replaced at a reboot); unknown ``fn``: no-op."""
+        self._listeners = [f for f in self._listeners if f != fn]
 
     def fill_gains(self, g, index: dict[str, int]) -> None:
         """Write every gain-feeding parameter into the fast-loop array ``g``."""

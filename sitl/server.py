@@ -22,6 +22,7 @@ import numpy as np
 
 from autopilot.io import EventKind, Severity
 from sitl.mavlink.codec import mavlink as M
+from sitl.mavlink.boot import RebootSequence
 from sitl.mavlink.commands import CommandService
 from sitl.mavlink.ftp import FtpService
 from sitl.mavlink.inputs import RC_OVERRIDE_TIMEOUT_S, InputService
@@ -133,10 +134,13 @@ class SitlServer:
         self.streams = Streams(self.link)
         self.params = ParamService(self.link, self.store, self.text, self.broadcast)
         self.missions = MissionService(self.link, self.text, self.broadcast)
-        self.commands = CommandService(self.link, self.streams, self.text, self.send_autopilot_version)
+        self.boot = RebootSequence(self)
+        self.commands = CommandService(self.link, self.streams, self.text, self.send_autopilot_version,
+                                       self.boot.request)
         self.inputs = InputService(self.link, self.text)
         self.services = (self.inputs, self.commands, self.params, self.missions,
                          FtpService(self.link))
+        self.boot.count_boot()
         self._events: list = []
         self.sim.autopilot.on_event(self._events.append)
         self._ticks = 0
@@ -194,6 +198,8 @@ class SitlServer:
             self.service()
 
     def service(self, poll_timeout_s: float = 0.0) -> None:
+        if self.boot.step(poll_timeout_s):          # rebooting: the link is silent
+            return
         for peer, data in self.links.poll(poll_timeout_s):
             self.receive(peer, data)
         ap = self.sim.autopilot
@@ -239,23 +245,13 @@ class SitlServer:
             log.warning("MAVLink handler failed (input dropped)", exc_info=True)
 
     def _gcs_presence(self) -> None:
-        """While a GCS's heartbeats keep arriving on its own clock, keep it present."""
-        if self.cfg.speedup and self.cfg.speedup <= 1.0:
-            return
-        ap = self.sim.autopilot
-        timeout = ap.params["FS_GCS_TIMEOUT"]
-        now = time.monotonic()
-        for peer in self.links.peers():
-            if peer.last_heartbeat_wall is not None and now - peer.last_heartbeat_wall <= timeout:
-                ap.gcs_heartbeat()
-                return
+        """The GCS's silence, on the clock it is paced on, to the autopilot (presence.py)."""
+        self.inputs.presence.update(SERVICE_TICKS * self.sim.ap_period_us * 1e-6)
 
     def _rc_override_timeout(self) -> None:
         inp = self.inputs
         if inp.override_time > -1e8 and self.sim.time_s - inp.override_time > RC_OVERRIDE_TIMEOUT_S:
-            p = self.sim.pilot
-            p.roll = p.pitch = p.yaw = 0.0
-            p.throttle = 0.0
+            self.sim.rc_released()
             inp.override_time = -1e9
 
     def _flush_events(self) -> None:
@@ -390,10 +386,11 @@ def resimulate(recording: dict, inbound: list[tuple[int, str, bytes]], sinks: li
 
     ``recording``: ``tools.logs.resim.recording_config`` of the file (keys ``sim_config``,
     ``parameters``, ``metadata``).  Exact for lockstep and real-time runs alike, with one
-    exception: at a speed-up above 1 (or max) the GCS counted as present while its
-    heartbeats were recent on the *wall* clock, which a re-run cannot know; here it is
-    present from its first to its last recorded heartbeat.  That matters only to a GCS
-    failsafe (FS_GCS_ENABLE), so with it enabled such a run may not re-simulate exactly.
+    exception: a GCS paced on the wall clock has its silence counted in wall time
+    (:mod:`sitl.mavlink.presence`), which a recording does not hold.  The re-run takes the
+    wall clock as simulation time over the speed-up (exact while the run kept pace); at
+    max it keeps the GCS present up to its last recorded heartbeat and counts the silence
+    after it in simulation time.  That matters only to a GCS failsafe (FS_GCS_ENABLE).
     """
     from sitl.recording import Recorder
     from sitl.recording.config import config_from_dict
@@ -415,9 +412,8 @@ def resimulate(recording: dict, inbound: list[tuple[int, str, bytes]], sinks: li
         end_us = int(float(result["sim_time_us"]))
     except (KeyError, ValueError):
         end_us = (inbound[-1][0] if inbound else 0) + 5_000_000
-    gcs_id = int(params.get("SYSID_MYGCS", 255))
-    gcs_span = _gcs_heartbeat_span_us(inbound, gcs_id)
-    presence = cfg.speedup == 0.0 or cfg.speedup > 1.0
+    gcs_span = _gcs_heartbeat_span_us(inbound, int(params.get("SYSID_MYGCS", 255)))
+    server.link.wall = _resim_wall_clock(server.sim, cfg.speedup, gcs_span)
     with Recorder(list(sinks or []) + [truth], kind="run") as rec:
         rec.attach(server.sim)
         sim = server.sim
@@ -435,10 +431,16 @@ def resimulate(recording: dict, inbound: list[tuple[int, str, bytes]], sinks: li
                     peer = peers[name] = Peer(name, silent)
                 server.receive(peer, data)
                 i += 1
-            if presence and gcs_span is not None and gcs_span[0] <= sim.time_us <= gcs_span[1]:
-                sim.autopilot.gcs_heartbeat()
             server.service()
     return truth.parts
+
+
+def _resim_wall_clock(sim: Simulation, speedup: float, gcs_span: tuple[int, int] | None):
+    """The wall clock a re-simulation stands in for the run's (see :func:`resimulate`)."""
+    if speedup > 0.0:
+        return lambda: sim.time_us * 1e-6 / speedup
+    last_us = gcs_span[1] if gcs_span is not None else -1
+    return lambda: 0.0 if sim.time_us <= last_us else float("inf")
 
 
 def _gcs_heartbeat_span_us(inbound, gcs_sysid: int) -> tuple[int, int] | None:

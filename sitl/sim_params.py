@@ -27,7 +27,7 @@ SIM_PARAMS = (
     ParamDef("SIM_GPS_GLITCH_Z", 0.0, -1000.0, 1000.0, "m", "GPS glitch: altitude offset"),
     ParamDef("SIM_BATT_CAP_AH", 0.0, 0.0, 1000.0, "Ah", "battery capacity (0: the vehicle's)"),
     ParamDef("SIM_BATT_SOC", 100.0, 0.0, 100.0, "%", "set the battery's state of charge now"),
-    ParamDef("SIM_RC_FAIL", 0, 0, 1, "", "1: the RC receiver loses the transmitter", integer=True),
+    ParamDef("SIM_RC_FAIL", 0, 0, 2, "", "RC failure (ArduPilot's): 1 no pulses, 2 all channels neutral but the throttle at 950 us", integer=True),
 )
 
 
@@ -54,4 +54,4 @@ def apply_sim_param(sim, name: str, value: float) -> None:
     elif name == "SIM_BATT_SOC":
         ac.aux[7] = value / 100.0
     elif name == "SIM_RC_FAIL":
-        sim.set_rc_failed(bool(value))
+        sim.set_rc_failed(int(value))

@@ -18,8 +18,8 @@ import numpy as np
 from autopilot import Airframe, Autopilot, ParameterTable
 from autopilot.copter.airframe import FRAME_CLASS
 from autopilot.layout import G_TRUTH
-from autopilot.io import BatteryReading, GpsReading, PilotInput
-from skyloop.errors import VehicleKindError
+from autopilot.io import BatteryReading, EventKind, GpsReading, PilotInput, Severity
+from skyloop.errors import SimulationError, VehicleKindError
 from vehicles import DEFAULT_HOME, Aircraft, GeoPoint, WindSpec, load_vehicle, make_model
 from vehicles.frames import allocation_matrix
 from vehicles.geodesy import geodetic_to_ned
@@ -30,6 +30,8 @@ from sitl.fastpath import physics_imu_nb, tick_nb
 
 US = 1_000_000
 TRUTH_EKF_TYPE = 10
+RC_FAIL_NO_PULSES, RC_FAIL_THROTTLE_LOW = 1, 2   # SIM_RC_FAIL values (ArduPilot SITL)
+RC_FAIL_THROTTLE_US = 950.0                      # SIM_RC_FAIL=2's throttle pulse
 KIND_NAMES = {"fixedwing": "fixed-wing aircraft"}
 
 
@@ -117,6 +119,7 @@ class Simulation:
         self.last_baro = None                  # last barometer sample (vehicles.sensors.BaroSample)
         self.last_mag_t = np.zeros(3)          # last magnetometer sample, body, tesla
         self.rc_failed = False
+        self.rc_fail_mode = 0
         self._origin_offset: np.ndarray | None = None
         self._fused = cfg.fast_path and self.model.step_kernel is multirotor_step_nb
         self._split_at_us = self.ap_period_us          # the first tick samples every sensor
@@ -254,9 +257,51 @@ class Simulation:
     def time_s(self) -> float:
         return self.time_us * 1e-6
 
-    def set_rc_failed(self, failed: bool) -> None:
-        self.rc_failed = failed
-        self.pilot.present = not failed
+    def set_rc_failed(self, failed: bool | int) -> None:
+        """ArduPilot's SIM_RC_FAIL: 0 the receiver works; 1 (True) no pulses -- no RC frames
+        arrive (the autopilot's RC failsafe follows RC_FS_TIMEOUT later); 2 frames go on
+        with every channel neutral and the throttle at RC_FAIL_THROTTLE_US."""
+        mode = int(failed)
+        self.rc_failed = mode == RC_FAIL_NO_PULSES
+        self.rc_fail_mode = mode
+        self.pilot.present = mode != RC_FAIL_NO_PULSES
+        if mode == RC_FAIL_THROTTLE_LOW:
+            self.rc_released()
+        else:
+            self.pilot.raw_throttle_us = None
+
+    def reboot_autopilot(self) -> Autopilot:
+        """Replace the autopilot by a new one built from the same parameter table (the
+        saved parameters; the table is the vehicle's storage), as a rebooted flight
+        controller; the physics, sensors and pilot go on untouched.  The new autopilot
+        keeps the clock, hears the same listeners, gets the pilot and the last battery
+        reading at once (the RC and battery monitors do not start from nothing), aligns
+        its estimator and sets a new EKF origin from the next readings.  Refused armed."""
+        old = self.autopilot
+        if old.armed:
+            raise SimulationError("the autopilot cannot reboot while armed")
+        old.detach()
+        new = Autopilot(self.airframe, old.params, time_s=old.time_s)
+        for fn in old.event_listeners:
+            new.on_event(fn)
+        new.set_pilot(self.pilot)
+        new.set_battery(old.battery)
+        if old.mission.items:
+            new.mission.replace(old.mission.items)             # the mission is stored too
+        self.autopilot = new
+        self._origin_offset = None
+        self._split_at_us = self.time_us + self.ap_period_us      # sample every sensor next tick
+        new.emit(EventKind.REBOOT, "autopilot rebooted", Severity.DEBUG,
+                 {"boot_count": new.params["STAT_BOOTCNT"]})
+        return new
+
+    def rc_released(self) -> None:
+        """The pilot input back to the transmitter's own (an RC override ended): sticks
+        centred, throttle down -- or SIM_RC_FAIL=2's neutral channels and 950 us throttle."""
+        p = self.pilot
+        p.roll = p.pitch = p.yaw = 0.0
+        p.throttle = 0.0
+        p.raw_throttle_us = RC_FAIL_THROTTLE_US if self.rc_fail_mode == RC_FAIL_THROTTLE_LOW else None
 
     def truth_relative_to_autopilot(self) -> np.ndarray:
         """True position in the autopilot's NED frame (for comparing with its estimate)."""

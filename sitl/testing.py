@@ -158,6 +158,25 @@ class SitlClient:
                                                M.MAV_MISSION_TYPE_MISSION)
         raise SitlTimeout("mission upload did not finish")
 
+    def reboot(self, timeout: float = 60.0) -> None:
+        """Reboot the flight controller and wait until it is back, as autotest's
+        ``reboot_sitl``: MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN answered ACCEPTED, then
+        STAT_BOOTCNT one higher (the link is silent while it boots), then a HEARTBEAT."""
+        before = self.get_param("STAT_BOOTCNT")
+        ack = self.command(M.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, 1)
+        if ack.result != M.MAV_RESULT_ACCEPTED:
+            raise SkyloopError(f"reboot refused (result {ack.result})")
+        end = time.monotonic() + timeout
+        while True:
+            try:
+                if self.get_param("STAT_BOOTCNT", timeout=1.0) > before:
+                    break
+            except SitlTimeout:
+                pass                            # still booting: nothing answers
+            if time.monotonic() > end:
+                raise SitlTimeout(f"the vehicle did not come back within {timeout} s of the reboot")
+        self.wait_heartbeat(max(1.0, end - time.monotonic()))
+
     def get_param(self, name: str, timeout: float = 5.0) -> float:
         self.mav.mav.param_request_read_send(self.mav.target_system, self.mav.target_component,
                                              name.encode(), -1)

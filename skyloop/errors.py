@@ -33,3 +33,8 @@ class TrimError(SkyloopError, RuntimeError):
 
 class LogError(SkyloopError, ValueError):
     """A flight log is not readable (not MCAP, empty, truncated beyond repair)."""
+
+
+class SimulationError(SkyloopError, RuntimeError):
+    """The simulation was asked for something it cannot do in its present state (e.g.
+    reboot the autopilot while it is armed)."""

@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 from autopilot.copter.airframe import Airframe
-from autopilot.copter.arming import prearm_failures
+from autopilot.copter.arming import PrearmReporter, prearm_failures
 from autopilot.estimator import N_HIST, estimator_init_nb, euler_of_nb
 from autopilot.copter.failsafe import FailsafeMonitor
 from autopilot.copter.fastloop import fast_loop_nb
@@ -45,7 +45,9 @@ class Autopilot:
     """A multirotor autopilot for one airframe."""
 
     def __init__(self, airframe: Airframe, params: ParameterTable | None = None,
-                 slow_divider: int = 8) -> None:
+                 slow_divider: int = 8, time_s: float = 0.0) -> None:
+        """``time_s``: the clock's start (simulation s; an autopilot rebuilt at a reboot
+        goes on from the host's time, so every reading stays on one clock)."""
         self.airframe = airframe
         self.params = params if params is not None else ParameterTable.for_vehicle(airframe.name)
         self.st = np.zeros(N_ST)
@@ -57,8 +59,8 @@ class Autopilot:
         self.targets = Targets(self.st, self.sp)
         self.slow_divider = slow_divider
         self._ticks = 0
-        self.time_s = 0.0
-        self._slow_last_s = 0.0
+        self.time_s = float(time_s)
+        self._slow_last_s = float(time_s)
         estimator_init_nb(self.st)
         self.params.fill_gains(self.g, G)
         self.params.on_change(self._param_changed)
@@ -82,6 +84,7 @@ class Autopilot:
         self.failsafe = FailsafeMonitor(self)
         self.mode_obj = MODE_CLASSES[Mode.STABILIZE](self)
         self.truth_state: np.ndarray | None = None
+        self.prearm = PrearmReporter(self)
 
     # ------------------------------------------------------------------ parameters
     def _param_changed(self, name: str, value: float) -> None:
@@ -114,6 +117,15 @@ class Autopilot:
     def on_event(self, fn) -> None:
         """Call ``fn(event)`` for every event as it is emitted (recorders, links)."""
         self._event_listeners.append(fn)
+
+    @property
+    def event_listeners(self) -> tuple:
+        """Who hears the events (handed on to the autopilot that replaces this one)."""
+        return tuple(self._event_listeners)
+
+    def detach(self) -> None:
+        """Stop hearing parameter changes: this autopilot has been replaced (a reboot)."""
+        self.params.remove_listener(self._param_changed)
 
     def pop_events(self) -> list[Event]:
         out, self.events = self.events, []
@@ -162,8 +174,13 @@ class Autopilot:
         ``pos_ned`` must be relative to this autopilot's EKF origin (:attr:`origin`)."""
         self.truth_state = np.concatenate([q, pos_ned, vel_ned])
 
-    def gcs_heartbeat(self) -> None:
-        self.last_gcs_heartbeat_s = self.time_s
+    def gcs_heartbeat(self, time_s: float | None = None) -> None:
+        """The GCS was last heard at ``time_s`` (simulation s; default now).  The host may
+        date it back (a wall-clock GCS's silence, :mod:`sitl.mavlink.presence`); it never
+        moves backwards."""
+        t = self.time_s if time_s is None else min(float(time_s), self.time_s)
+        if self.last_gcs_heartbeat_s is None or t > self.last_gcs_heartbeat_s:
+            self.last_gcs_heartbeat_s = t
 
     # ------------------------------------------------------------------ running
     def tick(self) -> np.ndarray:
@@ -212,6 +229,7 @@ class Autopilot:
         else:
             self.sp[SP_SPOOL] = SPOOL_SHUT_DOWN
             self.mode_obj.update_disarmed(dt)
+            self.prearm.update()
 
     @property
     def motor_commands(self) -> np.ndarray:
@@ -272,7 +290,8 @@ class Autopilot:
         if not force:
             failures = prearm_failures(self)
             if failures:
-                self.text(f"PreArm: {failures[0]}", Severity.CRITICAL)
+                for why in failures:                    # AP_Arming::check_failed while arming
+                    self.text(f"Arm: {why}", Severity.CRITICAL)
                 return Result.deny(failures[0], temporary=True)
         self.armed = True
         self.landed = True
@@ -291,10 +310,14 @@ class Autopilot:
             return Result.deny("vehicle is flying (use force to disarm in the air)")
         self.armed = False
         self.sp[SP_SPOOL] = SPOOL_SHUT_DOWN
-        self.emit(EventKind.DISARMED, f"Disarming motors{': ' + reason if reason else ''}")
+        self.emit(EventKind.DISARMED, "Disarming motors", Severity.INFO, {"reason": reason})
         if self.mission.items and self.runner.finished:
             self.runner.reset()
         return Result.accept()
+
+    def report_prearm(self) -> list[str]:
+        """Send every failing pre-arm check as "PreArm: ..."; returns them."""
+        return self.prearm.report()
 
     def set_home_here(self) -> None:
         loc = self.location

@@ -1,191 +1,279 @@
-"""Failsafes, timed on simulation time (ArduPilot Copter semantics):
+"""Failsafes, timed on simulation time, with ArduCopter 4.5's rules and words (events.cpp,
+ekf_check.cpp, fence.cpp, AP_BattMonitor):
 
-* battery: low (voltage below BATT_LOW_VOLT for BATT_LOW_TIMER, or remaining capacity below
-  BATT_LOW_MAH) -> BATT_FS_LOW_ACT (RTL); critical (BATT_CRT_*) -> BATT_FS_CRT_ACT (land);
-* GCS: armed, a GCS was seen, and no heartbeat for FS_GCS_TIMEOUT -> FS_GCS_ENABLE action;
-* RC: the receiver reports no signal or no frame for RC_TIMEOUT_S -> FS_THR_ENABLE action;
-* geofence: above FENCE_ALT_MAX, beyond FENCE_RADIUS of home, or outside an uploaded
-  inclusion polygon/circle -> FENCE_ACTION (RTL, or land when RTL is impossible);
-* estimator: position lost for EKF_LOSS_S in a mode that needs it -> FS_EKF_ACTION (land).
+* battery (evaluated while armed, AP_BattMonitor::check_failsafes): low when the voltage
+  stays below BATT_LOW_VOLT for BATT_LOW_TIMER or the remaining capacity is below
+  BATT_LOW_MAH, critical likewise with BATT_CRT_*; "Battery 1 is low 16.50V used 1234 mAh",
+  then -- if the action outranks any taken before -- "Battery Failsafe" and BATT_FS_*_ACT;
+* GCS: a GCS was heard and then nothing for FS_GCS_TIMEOUT -> "GCS Failsafe" and
+  FS_GCS_ENABLE's action ("GCS Failsafe Cleared" when it returns);
+* radio: no RC frame for RC_FS_TIMEOUT, or the throttle pulse below FS_THR_VALUE for three
+  frames -> "Radio Failsafe" and FS_THR_ENABLE's action;
+* geofence: a newly breached fence -> "Max Alt fence breached" (...) and FENCE_ACTION;
+* estimator: position lost for EKF_LOSS_S in a mode that needs it -> LAND,
+  "EKF Failsafe: changed to LAND Mode".
 
-Actions never downgrade: a vehicle already landing is not sent back to RTL.
+As ArduCopter: a vehicle armed on the ground is disarmed instead ("... Failsafe -
+Disarming"); FS_OPTIONS may let a landing, AUTO, GUIDED or a pilot-flown mode continue; a
+landing forced by a battery failsafe continues through a later GCS or radio failsafe.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
-import numpy as np
-
 from autopilot.copter.api import CopterApi
+from autopilot.copter.fence import GIVE_UP_DISTANCE_M, FenceRegion, breaches, fence_names
 from autopilot.copter.modes.base import Mode
 from autopilot.io import EventKind, Severity
 
-RC_TIMEOUT_S = 1.0
+__all__ = ["FailsafeMonitor", "FenceRegion"]
 EKF_LOSS_S = 1.0
-ACTION_RTL, ACTION_LAND = "RTL", "LAND"
+RC_LOW_FRAMES = 3                     # ArduCopter FS_COUNTER: throttle frames below FS_THR_VALUE
+NONE, LAND, RTL, BRAKE, TERMINATE = "NONE", "LAND", "RTL", "BRAKE", "TERMINATE"
+# parameter value -> action (ArduCopter FailsafeAction; no SmartRTL or DO_LAND_START here:
+# "SmartRTL or RTL" flies RTL, "SmartRTL or Land" lands)
+BATT_ACTIONS = {0: NONE, 1: LAND, 2: RTL, 3: RTL, 4: LAND, 5: TERMINATE}
+GCS_ACTIONS = {0: NONE, 1: RTL, 2: RTL, 3: RTL, 4: LAND, 5: LAND}
+RC_ACTIONS = {0: NONE, 1: RTL, 2: RTL, 3: LAND, 4: RTL, 5: LAND}
+FENCE_ACTIONS = {0: NONE, 1: RTL, 2: LAND, 3: RTL, 4: BRAKE, 5: LAND}
+# Copter's failsafe_priorities: earlier outranks later (a battery action is taken only if
+# it ranks at least as high as the one taken before)
+PRIORITY = (TERMINATE, LAND, RTL, NONE)
+# FS_OPTIONS bits (ArduCopter FailsafeOption)
+RC_CONTINUE_IF_AUTO, GCS_CONTINUE_IF_AUTO, RC_CONTINUE_IF_GUIDED = 1, 2, 4
+CONTINUE_IF_LANDING, GCS_CONTINUE_IF_PILOT_CONTROL = 8, 16
+AUTOPILOT_MODES = {Mode.AUTO, Mode.GUIDED, Mode.RTL, Mode.LAND}      # Mode::is_autopilot()
+BATTERY_LEVELS = ("", "low", "critical")
 
 
-@dataclass(frozen=True)
-class FenceRegion:
-    """An inclusion polygon (vertices NE m from home) or circle (centre NE, radius m)."""
+@dataclass
+class _Timer:
+    """How long a condition has held (simulation s), reset when it stops."""
 
-    polygon: tuple[tuple[float, float], ...] = ()
-    center_ne: tuple[float, float] = (0.0, 0.0)
-    radius_m: float = 0.0
+    since: float | None = None
 
-    def contains(self, n: float, e: float) -> bool:
-        if self.radius_m > 0.0:
-            return math.hypot(n - self.center_ne[0], e - self.center_ne[1]) <= self.radius_m
-        inside = False
-        pts = self.polygon
-        j = len(pts) - 1
-        for i in range(len(pts)):
-            (ni, ei), (nj, ej) = pts[i], pts[j]
-            if (ei > e) != (ej > e) and n < (nj - ni) * (e - ei) / (ej - ei) + ni:
-                inside = not inside
-            j = i
-        return inside
+    def held(self, cond: bool, t: float) -> float:
+        if not cond:
+            self.since = None
+            return -1.0
+        if self.since is None:
+            self.since = t
+        return t - self.since
 
 
 class FailsafeMonitor:
     def __init__(self, ap: CopterApi) -> None:
         self.ap = ap
-        self.battery_stage = 0          # 0 ok, 1 low, 2 critical
-        self._low_since: float | None = None
-        self._crit_since: float | None = None
+        self.battery_stage = 0          # 0 ok, 1 low, 2 critical (AP_BattMonitor::Failsafe)
+        self._battery_priority = len(PRIORITY)
+        self._low_volt, self._crit_volt = _Timer(), _Timer()
         self.gcs_active = False
         self.rc_active = False
-        self.fence_active = False
+        self._rc_frame_s: float | None = None
+        self._rc_low_frames = 0
+        self.fence_active = 0           # bits of the fences breached (and acted on)
         self.ekf_active = False
-        self._ekf_bad_since: float | None = None
+        self._ekf_bad = _Timer()
         self.regions: list[FenceRegion] = []
 
     # ------------------------------------------------------------------ checks
     def rc_ok(self) -> bool:
+        """RC frames arriving (within RC_FS_TIMEOUT) and no radio failsafe."""
         p = self.ap.pilot
-        return p.present and self.ap.time_s - p.time_s <= RC_TIMEOUT_S
+        return not self.rc_active and self.ap.time_s - p.time_s <= self.ap.params["RC_FS_TIMEOUT"]
 
     def fence_breach(self) -> str:
-        """Why the vehicle is outside the fence ('' when inside or the fence is off)."""
-        ap = self.ap
-        prm = ap.params
-        if not prm["FENCE_ENABLE"] or ap.home is None or not ap.position_ok:
-            return ""
-        ftype = int(prm["FENCE_TYPE"])
-        rel = ap.position_ned - ap.home_ned
-        if ftype & 1 and ap.altitude_above_home_m > prm["FENCE_ALT_MAX"]:
-            return f"altitude {ap.altitude_above_home_m:.1f} m above FENCE_ALT_MAX {prm['FENCE_ALT_MAX']:g} m"
-        if ftype & 2:
-            dist = float(np.hypot(rel[0], rel[1]))
-            if dist > prm["FENCE_RADIUS"]:
-                return f"{dist:.0f} m from home, beyond FENCE_RADIUS {prm['FENCE_RADIUS']:g} m"
-        if ftype & 4 and self.regions and not any(r.contains(rel[0], rel[1]) for r in self.regions):
-            return "outside the inclusion fence"
-        return ""
+        """The fences the vehicle is outside of ('Max Alt fence', ...; '' when inside or off)."""
+        return fence_names(sum(breaches(self.ap, self.regions)))
 
-    def _battery_levels(self) -> tuple[bool, bool]:
-        ap = self.ap
-        prm = ap.params
-        v = ap.battery.voltage_v
-        remaining = prm["BATT_CAPACITY"] - ap.battery.consumed_mah
-        low = (prm["BATT_LOW_VOLT"] > 0 and 0 < v < prm["BATT_LOW_VOLT"]) or \
-            (prm["BATT_LOW_MAH"] > 0 and remaining < prm["BATT_LOW_MAH"])
-        crit = (prm["BATT_CRT_VOLT"] > 0 and 0 < v < prm["BATT_CRT_VOLT"]) or \
-            (prm["BATT_CRT_MAH"] > 0 and remaining < prm["BATT_CRT_MAH"])
-        return low, crit
+    def _battery_levels(self) -> tuple[bool, bool, bool, bool]:
+        """(low voltage, low capacity, critical voltage, critical capacity) now."""
+        prm = self.ap.params
+        b = self.ap.battery
+        remaining = prm["BATT_CAPACITY"] - b.consumed_mah
+        below = lambda name: prm[name] > 0 and 0 < b.voltage_v < prm[name]
+        short = lambda name: prm[name] > 0 and remaining < prm[name]
+        return below("BATT_LOW_VOLT"), short("BATT_LOW_MAH"), below("BATT_CRT_VOLT"), short("BATT_CRT_MAH")
 
     # ------------------------------------------------------------------ update
     def update(self) -> None:
         ap = self.ap
         t = ap.time_s
-        low, crit = self._battery_levels()
-        timer = ap.params["BATT_LOW_TIMER"]
-        self._low_since = (self._low_since if self._low_since is not None else t) if low else None
-        self._crit_since = (self._crit_since if self._crit_since is not None else t) if crit else None
-        if self._crit_since is not None and t - self._crit_since >= timer and self.battery_stage < 2:
-            self.battery_stage = 2
-            self._trigger("Battery critical", ap.params["BATT_FS_CRT_ACT"])
-        elif self._low_since is not None and t - self._low_since >= timer and self.battery_stage < 1:
-            self.battery_stage = 1
-            self._trigger("Battery low", ap.params["BATT_FS_LOW_ACT"])
-        if not ap.armed:
-            self.gcs_active = self.rc_active = self.fence_active = self.ekf_active = False
-            return
-        self._check_gcs(t)
+        if ap.armed:
+            self._check_battery(t)
+        else:
+            self._low_volt.held(False, t)
+            self._crit_volt.held(False, t)
         self._check_rc()
-        self._check_fence()
-        self._check_ekf(t)
+        self._check_gcs(t)
+        if ap.armed:
+            self._check_fence()
+            self._check_ekf(t)
+        else:
+            self.fence_active = 0
+            self._ekf_bad.held(False, t)
+            self.ekf_active = False
+
+    def _check_battery(self, t: float) -> None:
+        ap = self.ap
+        prm = ap.params
+        low_v, low_c, crit_v, crit_c = self._battery_levels()
+        timer = prm["BATT_LOW_TIMER"]
+        crit = self._crit_volt.held(crit_v, t) >= timer or crit_c
+        low = self._low_volt.held(low_v, t) >= timer or low_c
+        stage = 2 if crit else 1 if low else 0
+        if stage <= self.battery_stage:
+            return
+        self.battery_stage = stage
+        b = ap.battery
+        ap.text(f"Battery 1 is {BATTERY_LEVELS[stage]} {b.voltage_v:.2f}V used {b.consumed_mah:.0f} mAh",
+                Severity.WARNING)
+        action = BATT_ACTIONS.get(int(prm["BATT_FS_CRT_ACT" if stage == 2 else "BATT_FS_LOW_ACT"]), RTL)
+        if PRIORITY.index(action) > self._battery_priority:
+            return
+        self._battery_priority = PRIORITY.index(action)
+        if self._should_disarm():
+            self._announce("Battery", "Disarming")
+            ap.disarm("battery failsafe", force=True)
+        elif self._landing() and self._option(CONTINUE_IF_LANDING) and action != NONE:
+            self._announce("Battery", "Continuing Landing")
+            self._act("Battery", LAND)
+        else:
+            self._announce("Battery")
+            self._act("Battery", action)
 
     def _check_gcs(self, t: float) -> None:
         ap = self.ap
+        prm = ap.params
         hb = ap.last_gcs_heartbeat_s
-        lost = hb is not None and t - hb > ap.params["FS_GCS_TIMEOUT"]
-        if lost and not self.gcs_active and ap.params["FS_GCS_ENABLE"]:
-            self.gcs_active = True
-            action = ACTION_LAND if ap.params["FS_GCS_ENABLE"] == 5 else ACTION_RTL
-            self._act("GCS", action)
-        elif not lost and self.gcs_active:
+        if not prm["FS_GCS_ENABLE"] or hb is None:
             self.gcs_active = False
-            ap.text("GCS failsafe cleared", Severity.NOTICE)
+            return
+        lost = t - hb > prm["FS_GCS_TIMEOUT"]
+        if not lost:
+            if self.gcs_active:
+                self.gcs_active = False
+                ap.text("GCS Failsafe Cleared", Severity.WARNING)
+            return
+        if self.gcs_active:
+            return
+        self.gcs_active = True
+        action = GCS_ACTIONS.get(int(prm["FS_GCS_ENABLE"]), RTL)
+        if not ap.armed:
+            self._announce("GCS")
+        elif self._should_disarm():
+            self._announce("GCS", "Disarming")
+            ap.disarm("GCS failsafe", force=True)
+        elif not self._continues("GCS", GCS_CONTINUE_IF_AUTO, pilot_control=True):
+            self._announce("GCS")
+            self._act("GCS", action)
 
     def _check_rc(self) -> None:
         ap = self.ap
-        lost = not self.rc_ok()
-        if lost and not self.rc_active and ap.params["FS_THR_ENABLE"]:
-            self.rc_active = True
-            self._act("Radio", ACTION_LAND if ap.params["FS_THR_ENABLE"] == 3 else ACTION_RTL)
-        elif not lost and self.rc_active:
+        prm = ap.params
+        p = ap.pilot
+        if p.time_s != self._rc_frame_s:                     # a new frame: count low throttle
+            self._rc_frame_s = p.time_s
+            low = p.throttle_pwm_us < prm["FS_THR_VALUE"]
+            self._rc_low_frames = min(RC_LOW_FRAMES, self._rc_low_frames + 1) if low \
+                else max(0, self._rc_low_frames - 1)
+        if not prm["FS_THR_ENABLE"]:
             self.rc_active = False
-            ap.text("Radio failsafe cleared", Severity.NOTICE)
+            return
+        lost = ap.time_s - p.time_s > prm["RC_FS_TIMEOUT"] or self._rc_low_frames >= RC_LOW_FRAMES
+        if not lost:
+            if self.rc_active and self._rc_low_frames == 0:
+                self.rc_active = False
+                ap.text("Radio Failsafe Cleared", Severity.WARNING)
+            return
+        if self.rc_active:
+            return
+        self.rc_active = True
+        if self._should_disarm():
+            self._announce("Radio", "Disarming")
+            ap.disarm("radio failsafe", force=True)
+        elif not self._continues("Radio", RC_CONTINUE_IF_AUTO, guided_option=RC_CONTINUE_IF_GUIDED):
+            self._announce("Radio")
+            self._act("Radio", RC_ACTIONS.get(int(prm["FS_THR_ENABLE"]), LAND))
 
     def _check_fence(self) -> None:
         ap = self.ap
-        breach = self.fence_breach() if not ap.landed else ""
-        if breach and not self.fence_active:
-            self.fence_active = True
-            ap.text(f"Fence breach: {breach}", Severity.CRITICAL)
-            action = ap.params["FENCE_ACTION"]
-            if action:
-                self._act("Fence", ACTION_LAND if action == 3 else ACTION_RTL, quiet=True)
-        elif not breach and self.fence_active:
-            self.fence_active = False
+        out = breaches(ap, self.regions) if not ap.landed else {}
+        new = sum(out) & ~self.fence_active
+        self.fence_active = sum(out)
+        if not new:
+            return
+        ap.text(f"{fence_names(new)} breached", Severity.NOTICE)
+        action = FENCE_ACTIONS.get(int(ap.params["FENCE_ACTION"]), RTL)
+        if action == NONE:
+            return
+        if max(d for bit, d in out.items() if bit & new) > GIVE_UP_DISTANCE_M:
+            action = LAND                                     # far outside: just land
+        self._act("Fence", action)
 
     def _check_ekf(self, t: float) -> None:
         ap = self.ap
         needs = ap.mode_obj.requires_position and not ap.landed
-        if needs and not ap.position_ok:
-            if self._ekf_bad_since is None:
-                self._ekf_bad_since = t
-            if t - self._ekf_bad_since >= EKF_LOSS_S and not self.ekf_active and ap.params["FS_EKF_ACTION"]:
-                self.ekf_active = True
-                self._act("EKF", ACTION_LAND)
+        bad = self._ekf_bad.held(needs and not ap.position_ok, t)
+        if bad < 0.0:
+            if self.ekf_active:
+                self.ekf_active = False
+                ap.text("EKF Failsafe Cleared", Severity.CRITICAL)
+            return
+        if bad >= EKF_LOSS_S and not self.ekf_active and ap.params["FS_EKF_ACTION"]:
+            self.ekf_active = True
+            self._act("EKF", LAND)
+            ap.text(f"EKF Failsafe: changed to {ap.mode.name} Mode", Severity.CRITICAL)
+
+    # ------------------------------------------------------------------ decisions
+    def _option(self, bit: int) -> bool:
+        return int(self.ap.params["FS_OPTIONS"]) & bit != 0
+
+    def _landing(self) -> bool:
+        return getattr(self.ap.mode_obj, "lander", None) is not None
+
+    def _should_disarm(self) -> bool:
+        """Copter::should_disarm_on_failsafe: landed (or a manual-throttle mode at zero)."""
+        ap = self.ap
+        return ap.landed or (ap.mode_obj.manual_throttle and ap.pilot.throttle <= 0.0)
+
+    def _continues(self, source: str, auto_option: int, guided_option: int = 0,
+                   pilot_control: bool = False) -> bool:
+        """The exceptions events.cpp makes before acting (each announced as it does)."""
+        ap = self.ap
+        if self._landing() and self.battery_stage and self._battery_priority <= PRIORITY.index(LAND):
+            self._announce(f"{source} + Battery", "Continuing Landing")
+        elif self._landing() and self._option(CONTINUE_IF_LANDING):
+            self._announce(source, "Continuing Landing")
+        elif ap.mode == Mode.AUTO and self._option(auto_option):
+            self._announce(source, "Continuing Auto Mode")
+        elif guided_option and ap.mode == Mode.GUIDED and self._option(guided_option):
+            self._announce(source, "Continuing Guided Mode")
+        elif pilot_control and self._option(GCS_CONTINUE_IF_PILOT_CONTROL) and ap.mode not in AUTOPILOT_MODES:
+            self._announce(source, "Continuing Pilot Control")
         else:
-            self._ekf_bad_since = None
-            self.ekf_active = False
+            return False
+        return True
 
     # ------------------------------------------------------------------ actions
-    def _trigger(self, what: str, action_code: float) -> None:
-        ap = self.ap
-        ap.text(f"{what}! {ap.battery.voltage_v:.1f}V, {ap.battery.consumed_mah:.0f}mAh used",
-                Severity.CRITICAL)
-        if not ap.armed or ap.landed or not action_code:
-            return
-        self._act(what, ACTION_LAND if action_code == 1 else ACTION_RTL, quiet=True)
+    def _announce(self, what: str, action: str = "") -> None:
+        """Copter::announce_failsafe."""
+        self.ap.text(f"{what} Failsafe - {action}" if action else f"{what} Failsafe", Severity.WARNING)
 
-    def _act(self, source: str, action: str, quiet: bool = False) -> None:
+    def _act(self, source: str, action: str) -> None:
+        """Copter::do_failsafe_action: RTL (or LAND when RTL is refused), BRAKE (or LAND),
+        LAND, or TERMINATE (motors off)."""
         ap = self.ap
-        if not quiet:
-            ap.text(f"{source} failsafe", Severity.CRITICAL)
-        ap.emit(EventKind.FAILSAFE, f"{source} failsafe: {action}", Severity.CRITICAL,
+        ap.emit(EventKind.FAILSAFE, f"{source} failsafe: {action}", Severity.DEBUG,
                 {"source": source, "action": action})
-        if not ap.armed:
+        if action == NONE or not ap.armed:
             return
-        if ap.landed:
-            ap.disarm(f"{source} failsafe on the ground")
+        if action == TERMINATE:
+            ap.disarm(f"{source} failsafe: terminate", force=True)
             return
-        if ap.mode == Mode.LAND:
+        reason = f"{source} failsafe"
+        if action == RTL and ap.set_mode(Mode.RTL, reason).ok:
             return
-        if action == ACTION_RTL and ap.set_mode(Mode.RTL, f"{source} failsafe").ok:
+        if action == BRAKE and ap.set_mode(Mode.BRAKE, reason).ok:
             return
-        ap.set_mode(Mode.LAND, f"{source} failsafe")
+        ap.set_mode(Mode.LAND, reason)

@@ -15,6 +15,7 @@ import math
 import numpy as np
 
 from autopilot import Mode
+from autopilot.copter.fence import destination_within
 from autopilot.location import Location
 from sitl.mavlink.codec import mavlink as M
 from sitl.mavlink.inputs import MAX_TARGET_DISTANCE_M
@@ -40,11 +41,12 @@ class CommandService:
     """Dispatch table: command id -> (handler(peer, p[0..6], frame) -> MAV_RESULT, indices of
     the parameters the handler reads, which must be finite)."""
 
-    def __init__(self, link, streams, text, send_autopilot_version) -> None:
+    def __init__(self, link, streams, text, send_autopilot_version, reboot=None) -> None:
         self.link = link
         self.streams = streams
         self.text = text
         self.send_autopilot_version = send_autopilot_version
+        self.reboot = reboot                 # reboot() after this ACK (sitl.mavlink.boot)
         self.table = {
             M.MAV_CMD_COMPONENT_ARM_DISARM: (self.arm_disarm, (0, 1)),
             M.MAV_CMD_DO_SET_MODE: (self.set_mode_cmd, (0, 1)),
@@ -62,6 +64,8 @@ class CommandService:
             M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: (self.capabilities, ()),
             M.MAV_CMD_PREFLIGHT_CALIBRATION: (self.calibration, ()),
             M.MAV_CMD_CONDITION_YAW: (self.condition_yaw, (0, 1, 2, 3)),
+            M.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN: (self.reboot_shutdown, ()),
+            M.MAV_CMD_RUN_PREARM_CHECKS: (self.run_prearm_checks, ()),
         }
 
     # -- dispatch -----------------------------------------------------------------------
@@ -193,13 +197,14 @@ class CommandService:
         if math.hypot(*target) > MAX_TARGET_DISTANCE_M:
             self.text(peer, M.MAV_SEVERITY_WARNING, "Reposition refused: too far from the EKF origin")
             return DENIED
+        if not destination_within(ap, ap.failsafe.regions, target):
+            return FAILED                   # ArduCopter: set_destination refused before any mode change
         if ap.mode != Mode.GUIDED and self._mode(peer, Mode.GUIDED) != A:
             return FAILED
         if math.isfinite(p[0]) and 0 < p[0] <= MAX_SPEED_M_S:
             ap.mode_obj.change_speed(1, p[0])
         yaw = math.radians(p[3]) if math.isfinite(p[3]) and p[3] != 0 else None
-        ap.mode_obj.goto(target, yaw)
-        return A
+        return A if ap.mode_obj.goto(target, yaw) else FAILED
 
     def change_speed(self, peer, p, frame):
         """DO_CHANGE_SPEED: ground speed (type 0/1) in the navigation modes; FAILED otherwise
@@ -279,6 +284,25 @@ class CommandService:
         if ap.armed:
             return TEMP
         self.text(peer, M.MAV_SEVERITY_INFO, "Calibration: simulated sensors need none")
+        return A
+
+    def reboot_shutdown(self, peer, p, frame):
+        """GCS_MAVLINK::handle_preflight_reboot: refused armed (FAILED, no text); param1 1
+        (reboot) or 3 (reboot to the bootloader: in SITL the same) reboots after the ACK;
+        anything else -- shutdown, a NaN -- is UNSUPPORTED."""
+        if self.link.ap.armed:
+            return FAILED
+        if p[0] not in (1.0, 3.0) or self.reboot is None:
+            return UNSUPPORTED
+        self.reboot()
+        return A
+
+    def run_prearm_checks(self, peer, p, frame):
+        """MAV_CMD_RUN_PREARM_CHECKS: every failing check as "PreArm: ..." (armed: later)."""
+        ap = self.link.ap
+        if ap.armed:
+            return TEMP
+        ap.report_prearm()
         return A
 
     def condition_yaw(self, peer, p, frame):

@@ -3,10 +3,9 @@
 (MANUAL_CONTROL, RC_CHANNELS_OVERRIDE), TIMESYNC.
 
 GCS presence: a heartbeat from SYSID_MYGCS (255 by default; ArduPilot counts only that
-system) marks its peer alive.  The autopilot's GCS failsafe runs on simulation time; the
-loop tells it a GCS is present while that peer's heartbeats keep arriving at the client's
-own, wall-clock cadence, so a real-time client does not look silent to a simulation
-running at 100x -- and when it stops, the failsafe follows FS_GCS_TIMEOUT later.
+system) marks its peer alive; :mod:`sitl.mavlink.presence` counts each peer's silence on
+the clock it is paced on (simulation time, or the wall clock for a real-time client at a
+speed-up) and the autopilot's GCS failsafe counts FS_GCS_TIMEOUT of that silence, once.
 """
 from __future__ import annotations
 
@@ -15,6 +14,7 @@ import math
 from autopilot import Mode
 from autopilot.location import Location
 from sitl.mavlink.codec import finite, mavlink as M
+from sitl.mavlink.presence import GcsPresence
 
 # SET_POSITION_TARGET type_mask bits
 IGNORE_POS = 0x7
@@ -38,6 +38,7 @@ class InputService:
         self.text = text
         self.override: dict[int, int] = {}
         self.override_time = -1e9
+        self.presence = GcsPresence(link)
 
     def handle(self, peer, msg) -> bool:
         kind = msg.get_type()
@@ -56,7 +57,7 @@ class InputService:
             peer.is_gcs = True
         if msg.get_srcSystem() == int(self.link.ap.params["SYSID_MYGCS"]):
             peer.last_heartbeat_wall = self.link.wall()
-            self.link.ap.gcs_heartbeat()
+            self.presence.heartbeat(peer)
 
     # -- guided ---------------------------------------------------------------------------
     def _guided(self, peer) -> bool:
@@ -147,7 +148,8 @@ class InputService:
         rate_max = math.radians(ap.params["ATC_RATE_Y_MAX"]) or math.inf      # 0: no limit
         yaw_rate = max(-rate_max, min(rate_max, yaw_rate)) if math.isfinite(yaw_rate) else 0.0
         if use_pos:
-            guided.set_position_target(pos, vel if use_vel else (0.0, 0.0, 0.0), yaw_v)
+            if not guided.set_position_target(pos, vel if use_vel else (0.0, 0.0, 0.0), yaw_v):
+                return                      # outside the fence: ignored, as ArduCopter (no reply)
         elif use_vel:
             rate = None if mask & IGNORE_YAW_RATE else yaw_rate
             guided.set_velocity(vel, yaw_v, rate)
@@ -187,9 +189,10 @@ class InputService:
             pilot.roll = clip(msg.y)
         if msg.z != AXIS_UNUSED:
             pilot.throttle = max(0.0, clip(msg.z))
+            pilot.raw_throttle_us = None
         if msg.r != AXIS_UNUSED:
             pilot.yaw = clip(msg.r)
-        self.override_time = self.link.sim.time_s
+        self._override_frame(pilot)
 
     def rc_override(self, peer, msg) -> None:
         if not self.link.for_us(msg):
@@ -205,9 +208,16 @@ class InputService:
                 pilot.pitch = (raw - 1500) / 500.0
             elif i == 2:
                 pilot.throttle = min(1.0, max(0.0, (raw - 1000) / 1000.0))
+                pilot.raw_throttle_us = float(raw) if raw < 1000 else None
             else:
                 pilot.yaw = (raw - 1500) / 500.0
+        self._override_frame(pilot)
+
+    def _override_frame(self, pilot) -> None:
+        """An override is RC input (ArduPilot's RC_Channels::read_input counts new
+        overrides as a frame): it keeps the RC failsafe away while it lasts."""
         self.override_time = self.link.sim.time_s
+        pilot.time_s = self.link.sim.time_s
 
     def timesync(self, peer, msg) -> None:
         if msg.tc1 == 0:

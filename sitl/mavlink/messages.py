@@ -30,6 +30,9 @@ SENSORS_PRESENT = (M.MAV_SYS_STATUS_SENSOR_3D_GYRO | M.MAV_SYS_STATUS_SENSOR_3D_
                    | M.MAV_SYS_STATUS_PREARM_CHECK)
 T_TO_MGAUSS = 1e7
 G0 = 9.80665
+CELL_MV_MAX, NO_CELL, NO_TEMPERATURE = 65534, 65535, 32767          # BATTERY_STATUS "unknown" values
+CHARGE_STATES = (M.MAV_BATTERY_CHARGE_STATE_OK, M.MAV_BATTERY_CHARGE_STATE_LOW,
+                 M.MAV_BATTERY_CHARGE_STATE_CRITICAL)                 # by failsafe stage
 
 
 def base_mode(link: VehicleLink) -> int:
@@ -50,7 +53,7 @@ def system_status(link: VehicleLink) -> int:
     if not ap.attitude_ok:
         return M.MAV_STATE_BOOT
     fs = ap.failsafe
-    if ap.armed and (fs.battery_stage or fs.gcs_active or fs.rc_active or fs.ekf_active):
+    if fs.battery_stage or fs.gcs_active or fs.rc_active or fs.ekf_active:   # any_failsafe_triggered
         return M.MAV_STATE_CRITICAL
     return M.MAV_STATE_ACTIVE if ap.armed and not ap.landed else M.MAV_STATE_STANDBY
 
@@ -194,17 +197,27 @@ def scaled_pressure(link: VehicleLink) -> bytes:
                                         clamp_int((b.temperature_k - 273.15) * 100, -32768, 32767), 0)
 
 
+def battery_charge_state(link: VehicleLink) -> int:
+    """AP_BattMonitor::get_mavlink_charge_state: the battery failsafe's level."""
+    ap = link.ap
+    if ap.battery.voltage_v <= 0.0:
+        return M.MAV_BATTERY_CHARGE_STATE_UNHEALTHY
+    return CHARGE_STATES[ap.failsafe.battery_stage]
+
+
 def battery_status(link: VehicleLink) -> bytes:
+    """GCS_MAVLINK::send_battery_status for SITL's analog monitor: no cell voltages, so the
+    pack voltage in the first cell (UINT16_MAX in the others); function and type unknown,
+    no temperature (INT16_MAX); charge_state LOW / CRITICAL after the battery failsafes."""
     ap = link.ap
     b = ap.battery
-    cells = ap.airframe.battery_cells
-    per_cell = clamp_int(b.voltage_v / max(cells, 1) * 1000, 0, 65534)
-    volts = [per_cell] * min(cells, 10) + [65535] * (10 - min(cells, 10))
+    volts = [clamp_int(b.voltage_v * 1000, 0, CELL_MV_MAX)] + [NO_CELL] * 9
     energy_hj = clamp_int(link.sim.aircraft.battery_state["used_ah"] * b.voltage_v * 36.0, 0, 2**31 - 1)
-    return link.encoder.battery_status(0, M.MAV_BATTERY_FUNCTION_ALL, M.MAV_BATTERY_TYPE_LIPO, 32767,
-                                       volts, clamp_int(b.current_a * 100, -1, 32767),
+    return link.encoder.battery_status(0, M.MAV_BATTERY_FUNCTION_UNKNOWN, M.MAV_BATTERY_TYPE_UNKNOWN,
+                                       NO_TEMPERATURE, volts, clamp_int(b.current_a * 100, -1, 32767),
                                        clamp_int(b.consumed_mah, 0, 2**31 - 1), energy_hj,
-                                       battery_remaining_pct(link), 0, 0, [0, 0, 0, 0], 0, 0)
+                                       battery_remaining_pct(link), 0, battery_charge_state(link),
+                                       [0, 0, 0, 0], 0, 0)
 
 
 def servo_output_raw(link: VehicleLink) -> bytes:

@@ -28,6 +28,7 @@ class VehicleLink:
     compid: int = COMPONENT_ID
     speedup: float = 1.0                  # informational (0: as fast as possible)
     wall_start: float = field(default_factory=time.monotonic)
+    boot_us: int = 0                      # simulation time of the last (re)boot
 
     def __post_init__(self) -> None:
         self.encoder = Encoder(self.sysid, self.compid)
@@ -39,7 +40,8 @@ class VehicleLink:
 
     @property
     def time_boot_ms(self) -> int:
-        return self.sim.time_us // 1000
+        """Milliseconds since the flight controller (re)booted, as ArduPilot's millis()."""
+        return (self.sim.time_us - self.boot_us) // 1000
 
     @staticmethod
     def wall() -> float:

@@ -694,7 +694,7 @@ def heartbeat_after(h: Harness):
 def test_arm_disarm_force_and_refusals(h, cmd):
     ack = cmd(h, M.MAV_CMD_COMPONENT_ARM_DISARM, 1)          # no EKF yet: pre-arm fails
     assert ack.result == M.MAV_RESULT_FAILED and (ack.target_system, ack.target_component) == (GCS_SYS, GCS_COMP)
-    assert any(t.startswith("PreArm:") for t in h.texts())
+    assert any(t.startswith("Arm:") for t in h.texts())      # ArduPilot: "Arm: ..." while arming
     assert not h.ap.armed
     h.ready()
     assert cmd(h, M.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == ACCEPTED

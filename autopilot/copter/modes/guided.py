@@ -6,8 +6,10 @@ from enum import Enum
 
 import numpy as np
 
+from autopilot.copter.fence import destination_within
 from autopilot.copter.modes.base import FlightMode, Mode
 from autopilot.copter.navigation import Leg
+from autopilot.io import EventKind, Severity
 
 VELOCITY_TIMEOUT_S = 3.0        # ArduCopter stops if velocity commands stop arriving
 TAKEOFF_DONE_M = 0.3
@@ -50,17 +52,33 @@ class Guided(FlightMode):
         ap.start_flying()
         ap.text(f"Takeoff to {alt_m:.1f} m")
 
-    def goto(self, pos_ned, yaw_rad: float | None = None) -> None:
-        """Fly to a NED position (from the EKF origin) along a straight leg."""
+    def _within_fence(self, pos_ned) -> bool:
+        """ModeGuided::set_destination's fence check: a target outside an enabled fence is
+        refused (ArduCopter logs DEST_OUTSIDE_FENCE and keeps the previous target)."""
+        if destination_within(self.ap, self.ap.failsafe.regions, pos_ned):
+            return True
+        self.ap.emit(EventKind.TEXT, "Guided destination outside the fence: refused", Severity.DEBUG,
+                     {"target_ned": [float(v) for v in pos_ned]})
+        return False
+
+    def goto(self, pos_ned, yaw_rad: float | None = None) -> bool:
+        """Fly to a NED position (from the EKF origin) along a straight leg; False (and the
+        previous target kept) when it lies outside an enabled fence."""
+        if not self._within_fence(pos_ned):
+            return False
         start = self.leg.target()[0] if self.leg is not None and self.sub in (Sub.POSITION, Sub.TAKEOFF) \
             else self.stopping_point()
         self.leg = self.make_leg(start, np.asarray(pos_ned, float), self._speed_xy)
         self.sub = Sub.POSITION
         self._yaw, self._yaw_rate = yaw_rad, 0.0     # None: face along the leg (WP_YAW_BEHAVIOR)
+        return True
 
-    def set_position_target(self, pos_ned, vel_ned=(0.0, 0.0, 0.0), yaw_rad: float | None = None) -> None:
+    def set_position_target(self, pos_ned, vel_ned=(0.0, 0.0, 0.0), yaw_rad: float | None = None) -> bool:
         """Hand a position (+ velocity feed-forward) straight to the position controller
-        (SET_POSITION_TARGET_*): its speed and acceleration limits shape the approach."""
+        (SET_POSITION_TARGET_*): its speed and acceleration limits shape the approach.
+        False (nothing changed) for a target outside an enabled fence."""
+        if not self._within_fence(pos_ned):
+            return False
         self._target = np.asarray(pos_ned, float)
         self._target_vel = np.asarray(vel_ned, float)
         self._target_time = self.ap.time_s
@@ -69,6 +87,7 @@ class Guided(FlightMode):
             self._yaw, self._yaw_rate = yaw_rad, 0.0
         elif self._yaw is None and self._yaw_rate == 0.0:
             self._yaw = self.ap.euler[2]
+        return True
 
     def set_velocity(self, vel_ned, yaw_rad: float | None = None, yaw_rate: float | None = None) -> None:
         self._vel = np.asarray(vel_ned, float)

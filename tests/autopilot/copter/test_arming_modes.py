@@ -20,7 +20,7 @@ def test_prearm_refuses_without_gps_fix_then_arms_with_one():
     assert not result.ok and "GPS" in result.reason
     assert not ap.armed
     texts = [e.text for e in ap.pop_events()]
-    assert any(t.startswith("PreArm: GPS") for t in texts)
+    assert "Arm: GPS 1: Bad fix" in texts                # ArduPilot's words, "Arm:" when arming
     sim.aircraft.sensors.gps.enabled = True
     assert sim.wait_ready(20.0)
     result = ap.arm()
@@ -110,8 +110,9 @@ def test_parameters_refuse_bad_values_and_apply_live():
 
 def test_prearm_refuses_a_depleted_battery_with_its_voltage_then_arms_charged():
     """A 4S pack at 2 % charge rests at 3.41 V/cell, below BATT_LOW_VOLT (3.5 V/cell):
-    arming is refused with the measured and the required voltage; BATT_ARM_VOLT, when
-    set, is the minimum instead; a charged pack arms."""
+    arming is refused with ArduPilot's "Battery 1 low voltage failsafe"; BATT_ARM_VOLT, when
+    set, is the minimum instead ("Battery 1 below minimum arming voltage" below it); a
+    charged pack arms."""
     sim = Simulation(vehicle="quad-x", seed=1)
     sim.aircraft.aux[AUX_BATT_SOC] = 0.02
     assert sim.wait_ready(30.0)
@@ -123,8 +124,10 @@ def test_prearm_refuses_a_depleted_battery_with_its_voltage_then_arms_charged():
     assert 0.0 < volt < low
     result = ap.arm()
     assert not result.ok and not ap.armed
-    assert result.reason == f"Battery: {volt:.2f} V below minimum {low:.2f} V"
-    assert f"PreArm: {result.reason}" in [e.text for e in ap.pop_events()]
+    assert result.reason == "Battery 1 low voltage failsafe"
+    assert f"Arm: {result.reason}" in [e.text for e in ap.pop_events()]
+    ap.params.set("BATT_ARM_VOLT", volt + 0.2)          # a higher arming threshold: refused
+    assert ap.arm().reason == "Battery 1 below minimum arming voltage"
     ap.params.set("BATT_ARM_VOLT", volt - 0.2)          # a lower arming threshold: accepted
     assert ap.arm().ok
     assert ap.disarm(force=True).ok

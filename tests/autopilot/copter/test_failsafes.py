@@ -20,15 +20,26 @@ def test_low_battery_rtl_then_critical_land_and_disarm():
     assert sim.aircraft.on_ground and not sim.aircraft.crashed
 
 
+def fly_velocity_until_rtl(sim, vel_ned, timeout_s: float) -> bool:
+    """Fly a GUIDED velocity (not fence-checked, as ArduCopter's set_velocity), renewed
+    before its 3 s timeout, until the mode is RTL."""
+    for _ in range(int(timeout_s / 0.5)):
+        if sim.autopilot.mode != Mode.GUIDED:
+            break
+        sim.autopilot.mode_obj.set_velocity(vel_ned)
+        sim.run_for(0.5)
+    return sim.autopilot.mode == Mode.RTL
+
+
 def test_fence_altitude_breach_triggers_rtl():
     sim = airborne("quad-x", alt_m=10.0, seed=5,
                    params={"FENCE_ENABLE": 1, "FENCE_TYPE": 1, "FENCE_ALT_MAX": 15})
     ap = sim.autopilot
     target = ap.position_ned
-    target[2] -= 10.0                                   # climb to 20 m
-    ap.mode_obj.goto(target)
-    assert sim.run_until(lambda s: s.autopilot.mode == Mode.RTL, 20.0)
-    assert any("Fence" in e.text for e in ap.pop_events())
+    target[2] -= 10.0                                   # 20 m: above the fence
+    assert not ap.mode_obj.goto(target)                 # a destination outside is refused
+    assert fly_velocity_until_rtl(sim, (0.0, 0.0, -2.0), 20.0)
+    assert "Max Alt fence breached" in [e.text for e in ap.pop_events()]
 
 
 def test_fence_radius_breach_triggers_rtl():
@@ -37,8 +48,9 @@ def test_fence_radius_breach_triggers_rtl():
     ap = sim.autopilot
     target = ap.position_ned
     target[0] += 50.0
-    ap.mode_obj.goto(target)
-    assert sim.run_until(lambda s: s.autopilot.mode == Mode.RTL, 30.0)
+    assert not ap.mode_obj.goto(target)
+    assert fly_velocity_until_rtl(sim, (4.0, 0.0, 0.0), 30.0)
+    assert "Circle fence breached" in [e.text for e in ap.pop_events()]
 
 
 def test_gcs_loss_triggers_rtl_after_timeout_not_before():
