@@ -70,6 +70,10 @@ class SitlClient:
                 return msg
         raise SitlTimeout(f"no {types} within {timeout} s")
 
+    def wait_statustext(self, text: str, timeout: float = 30.0):
+        """The next STATUSTEXT containing ``text`` (autotest's ``wait_statustext``)."""
+        return self.recv("STATUSTEXT", timeout, lambda m: text in m.text)
+
     def wait_heartbeat(self, timeout: float = 30.0):
         hb = self.recv("HEARTBEAT", timeout, lambda m: m.get_srcComponent() == 1)
         self.mav.target_system = hb.get_srcSystem()

@@ -353,7 +353,7 @@ class Autopilot:
         new = MODE_CLASSES[mode](self)
         refusal = new.refusal()
         if refusal:
-            self.text(f"Mode change to {mode.name} failed: {refusal}", Severity.WARNING)
+            self.text(f"Mode change to {mode.name} failed: {new.refusal_text(refusal)}", Severity.WARNING)
             return Result.deny(refusal, temporary=True)
         self.mode_obj.exit()
         self.mode_obj = new

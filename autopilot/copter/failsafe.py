@@ -106,13 +106,15 @@ class FailsafeMonitor:
             self._crit_volt.held(False, t)
         self._check_rc()
         self._check_gcs(t)
+        if self.ekf_active and ap.position_ok:              # failsafe_ekf_off_event
+            self.ekf_active = False
+            ap.text("EKF Failsafe Cleared", Severity.CRITICAL)
         if ap.armed:
             self._check_fence()
             self._check_ekf(t)
         else:
             self.fence_active = 0
             self._ekf_bad.held(False, t)
-            self.ekf_active = False
 
     def _check_battery(self, t: float) -> None:
         ap = self.ap
@@ -215,11 +217,6 @@ class FailsafeMonitor:
         ap = self.ap
         needs = ap.mode_obj.requires_position and not ap.landed
         bad = self._ekf_bad.held(needs and not ap.position_ok, t)
-        if bad < 0.0:
-            if self.ekf_active:
-                self.ekf_active = False
-                ap.text("EKF Failsafe Cleared", Severity.CRITICAL)
-            return
         if bad >= EKF_LOSS_S and not self.ekf_active and ap.params["FS_EKF_ACTION"]:
             self.ekf_active = True
             self._act("EKF", LAND)

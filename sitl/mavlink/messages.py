@@ -232,7 +232,7 @@ def rc_channels(link: VehicleLink) -> bytes:
     if not p.present:
         return link.encoder.rc_channels(link.time_boot_ms, 0, *([0] * 18), 0)
     chans = [clamp_int(1500 + 500 * p.roll, 800, 2200), clamp_int(1500 + 500 * p.pitch, 800, 2200),
-             clamp_int(1000 + 1000 * p.throttle, 800, 2200), clamp_int(1500 + 500 * p.yaw, 800, 2200)]
+             clamp_int(p.throttle_pwm_us, 800, 2200), clamp_int(1500 + 500 * p.yaw, 800, 2200)]
     chans += [1500] * 4 + [0] * 10
     return link.encoder.rc_channels(link.time_boot_ms, 8, *chans, 255)
 

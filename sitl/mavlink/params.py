@@ -14,6 +14,7 @@ from collections import deque
 from pathlib import Path
 
 from autopilot.params import ParameterTable, ParamDef, read_parm_file
+from sitl.mavlink.boot import banner
 from sitl.mavlink.codec import mavlink as M
 from skyloop.errors import ParameterError
 
@@ -106,6 +107,8 @@ class ParamService:
         kind = msg.get_type()
         if kind == "PARAM_REQUEST_LIST":
             if self.link.for_us(msg):
+                for text in banner(self.link):      # as ArduPilot: "a convenient way to get extra information"
+                    self.text(peer, M.MAV_SEVERITY_INFO, text)
                 self.pending[peer] = deque(self.store.names)
             return True
         if kind == "PARAM_REQUEST_READ":

@@ -68,8 +68,9 @@ class Sampler:
         g = ap.gps
         if g is not self._gps:
             self._gps = g
-            self.gps_rows.append((t, g.time_s, g.fix_type, g.satellites, g.lat_deg, g.lon_deg,
-                                  g.alt_m, *g.vel_ned_m_s, g.h_acc_m))
+            if g is not None:                 # None: a rebooted autopilot has had no fix yet
+                self.gps_rows.append((t, g.time_s, g.fix_type, g.satellites, g.lat_deg, g.lon_deg,
+                                      g.alt_m, *g.vel_ned_m_s, g.h_acc_m))
         if ap.origin is not self._origin:
             self._set_origin(sim, t)
         if t % SLOW_PERIOD_US == 0:

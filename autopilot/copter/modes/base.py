@@ -48,8 +48,12 @@ class FlightMode:
     # -- interface -------------------------------------------------------
     def refusal(self) -> str:
         if self.requires_position and not self.ap.position_ok:
-            return "requires a position estimate (GPS 3D fix)"
+            return "requires position"          # Copter::set_mode's words
         return ""
+
+    def refusal_text(self, reason: str) -> str:
+        """How Copter::mode_change_failed words ``reason`` (a refusal of this mode)."""
+        return reason
 
     def allows_arming(self) -> bool:
         return True

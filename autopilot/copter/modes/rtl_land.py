@@ -28,6 +28,9 @@ class Land(FlightMode):
         self.lander.on_landed()
 
 
+NO_HOME = "home not set"
+
+
 class Stage(Enum):
     CLIMB = "climb"
     RETURN = "return"
@@ -41,9 +44,11 @@ class RTL(FlightMode):
     requires_position = True
 
     def refusal(self) -> str:
-        if self.ap.home is None:
-            return "home not set"
-        return super().refusal()
+        why = super().refusal()
+        return NO_HOME if not why and self.ap.home is None else why
+
+    def refusal_text(self, reason: str) -> str:
+        return "init failed" if reason == NO_HOME else reason    # ModeRTL::init without home
 
     def allows_arming(self) -> bool:
         return False
