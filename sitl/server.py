@@ -220,6 +220,9 @@ class SitlServer:
         """Bytes from a peer: record, parse (garbage dropped), dispatch each message."""
         if self.recorder is not None:
             self.recorder.mavlink(self.sim.time_us, "in", peer.name, data)
+        if self.boot.booting:                       # rebooting: nobody reads the link
+            self.stats["dropped"] += 1
+            return
         for msg in peer.parser.feed(data):
             self.stats["rx"] += 1
             peer.sysid = msg.get_srcSystem()

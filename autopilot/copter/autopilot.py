@@ -382,7 +382,7 @@ class Autopilot:
         if self.landed:
             self.landed = False
             self._landed_since_s = None
-            self.emit(EventKind.TAKEOFF, "takeoff", Severity.INFO)
+            self.emit(EventKind.TAKEOFF, "takeoff", Severity.DEBUG)     # logged; ArduPilot says nothing
 
     def ground_idle(self) -> None:
         self.sp[SP_SPOOL] = SPOOL_GROUND_IDLE
@@ -401,7 +401,7 @@ class Autopilot:
             elif self.time_s - self._landed_since_s >= LAND_DETECT_S:
                 self.landed = True
                 self._idle_since_s = self.time_s
-                self.emit(EventKind.LANDED, "Landed", Severity.INFO)
+                self.emit(EventKind.LANDED, "Landed", Severity.DEBUG)      # logged, not sent
                 self.mode_obj.on_landed()
         else:
             self._landed_since_s = None

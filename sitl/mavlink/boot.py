@@ -68,8 +68,8 @@ class RebootSequence:
         if self.until_us is None:
             self._restore_fence()
             return False
-        for _peer, _data in srv.links.poll(poll_timeout_s):   # nobody listens while it reboots
-            srv.stats["dropped"] += 1
+        for peer, data in srv.links.poll(poll_timeout_s):     # recorded, then dropped
+            srv.receive(peer, data)
         if srv.sim.time_us < self.until_us:
             return True
         self.until_us = None

@@ -30,6 +30,7 @@ import time
 from collections import defaultdict
 from pathlib import Path
 
+from autopilot.io import Severity
 from sitl.recording import channels as C
 from sitl.recording import foxglove_json as FJ
 from sitl.recording.config import config_to_dict, items_to_list, to_json
@@ -168,7 +169,7 @@ class Recorder:
         self._add("/events", t, FJ.dumps({"t_us": t, "time_s": ev.time_s, "kind": ev.kind.value,
                                           "text": ev.text, "severity": int(ev.severity), "data": ev.data}))
         self._add("/log", t, FJ.log_line(t, int(ev.severity), ev.text or ev.kind.value, "autopilot"))
-        if self.telemetry and ev.kind in TEXT_KINDS and ev.text:
+        if self.telemetry and ev.kind in TEXT_KINDS and ev.text and ev.severity <= Severity.INFO:
             self._texts.append((t, int(ev.severity), ev.text))
 
     def _on_param(self, name: str, value: float) -> None:

@@ -25,7 +25,7 @@ PEER = "telemetry"
 MAV_TYPES = {"quadrotor": mavlink.MAV_TYPE_QUADROTOR, "hexarotor": mavlink.MAV_TYPE_HEXAROTOR,
              "octorotor": mavlink.MAV_TYPE_OCTOROTOR, "generic_multirotor": mavlink.MAV_TYPE_QUADROTOR}
 STATUSTEXT_LEN = 50
-TEXT_KINDS = (EventKind.TEXT, EventKind.FAILSAFE)
+TEXT_KINDS = (EventKind.TEXT,)     # failsafes speak through TEXT events, as the SITL server sends them
 GUIDED_MODES = (Mode.GUIDED, Mode.AUTO, Mode.RTL, Mode.LOITER, Mode.LAND, Mode.BRAKE)
 SENSORS = (mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL
            | mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG | mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE

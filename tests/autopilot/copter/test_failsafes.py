@@ -1,4 +1,8 @@
 """Failsafes through the autopilot API, timed on simulation time."""
+import re
+
+import pytest
+
 from autopilot import Mode
 
 from tests.autopilot.helpers import airborne
@@ -85,3 +89,65 @@ def test_gps_loss_in_loiter_lands():
     assert sim.run_until(lambda s: s.autopilot.mode == Mode.LAND, 5.0)
     assert sim.run_until(lambda s: not s.autopilot.armed, 60.0)
     assert not sim.aircraft.crashed
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("timeout_s", [1.0, 2.5])
+def test_rc_failsafe_follows_rc_fs_timeout_of_lost_pulses(seed, timeout_s):
+    """ArduCopter's read_radio: the radio failsafe RC_FS_TIMEOUT after the last RC frame
+    (within one 50 Hz slow loop), not at once."""
+    sim = airborne("quad-x", alt_m=10.0, seed=seed, settle_s=1.0, params={"RC_FS_TIMEOUT": timeout_s})
+    ap = sim.autopilot
+    sim.set_rc_failed(True)
+    t0 = sim.time_s
+    assert sim.run_until(lambda s: s.autopilot.mode == Mode.RTL, timeout_s + 1.0)
+    assert timeout_s <= sim.time_s - t0 <= timeout_s + 0.03
+    texts = [e.text for e in ap.pop_events()]
+    assert "Radio Failsafe" in texts
+    sim.set_rc_failed(False)
+    sim.run_for(0.1)
+    assert "Radio Failsafe Cleared" in [e.text for e in ap.pop_events()]
+
+
+def test_rc_throttle_below_fs_thr_value_three_frames_is_a_radio_failsafe():
+    """SIM_RC_FAIL=2: frames keep coming, every stick neutral and the throttle at 950 us,
+    under FS_THR_VALUE (975): the failsafe after three frames."""
+    sim = airborne("quad-x", alt_m=10.0, seed=3, settle_s=1.0)
+    sim.set_rc_failed(2)
+    t0 = sim.time_s
+    assert sim.run_until(lambda s: s.autopilot.mode == Mode.RTL, 1.0)
+    assert sim.time_s - t0 <= 0.1
+    assert sim.pilot.throttle_pwm_us == 950.0
+
+
+def test_battery_texts_and_a_lower_priority_critical_action_is_not_taken():
+    """"Battery 1 is low 14.73V used 123 mAh" then "Battery Failsafe"; with the low action
+    LAND and the critical one RTL, the critical failsafe is announced by the monitor but
+    its RTL (outranked by LAND) is not taken -- Copter's failsafe_priorities."""
+    sim = airborne("quad-x", alt_m=10.0, seed=4, settle_s=1.0,
+                   params={"BATT_LOW_TIMER": 1, "BATT_FS_LOW_ACT": 1, "BATT_FS_CRT_ACT": 2})
+    ap = sim.autopilot
+    volt = ap.battery.voltage_v
+    ap.params.set("BATT_LOW_VOLT", volt + 0.5)
+    assert sim.run_until(lambda s: s.autopilot.mode == Mode.LAND, 3.0)
+    texts = [e.text for e in ap.pop_events()]
+    low = [t for t in texts if t.startswith("Battery 1 is low ")]
+    assert len(low) == 1 and re.fullmatch(r"Battery 1 is low \d+\.\d\dV used \d+ mAh", low[0]), texts
+    assert texts.index(low[0]) < texts.index("Battery Failsafe")
+    ap.params.set("BATT_CRT_VOLT", volt + 0.5)
+    sim.run_for(2.0)
+    texts = [e.text for e in ap.pop_events()]
+    assert any(t.startswith("Battery 1 is critical ") for t in texts) and "Battery Failsafe" not in texts
+    assert ap.mode == Mode.LAND and ap.failsafe.battery_stage == 2
+
+
+def test_ekf_failsafe_words_and_clearing():
+    sim = airborne("quad-x", alt_m=10.0, seed=8, settle_s=1.0)
+    ap = sim.autopilot
+    sim.aircraft.sensors.gps.enabled = False
+    assert sim.run_until(lambda s: s.autopilot.mode == Mode.LAND, 5.0)
+    sim.run_for(0.1)
+    assert "EKF Failsafe: changed to LAND Mode" in [e.text for e in ap.pop_events()]
+    sim.aircraft.sensors.gps.enabled = True
+    assert sim.run_until(lambda s: not s.autopilot.failsafe.ekf_active, 20.0)
+    assert "EKF Failsafe Cleared" in [e.text for e in ap.pop_events()]
