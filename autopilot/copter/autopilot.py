@@ -175,9 +175,8 @@ class Autopilot:
         self.truth_state = np.concatenate([q, pos_ned, vel_ned])
 
     def gcs_heartbeat(self, time_s: float | None = None) -> None:
-        """The GCS was last heard at ``time_s`` (simulation s; default now).  The host may
-        date it back (a wall-clock GCS's silence, :mod:`sitl.mavlink.presence`); it never
-        moves backwards."""
+        """The GCS was last heard at ``time_s`` (simulation s, default now; the host may date
+        it back, :mod:`sitl.mavlink.presence`); it never moves backwards."""
         t = self.time_s if time_s is None else min(float(time_s), self.time_s)
         if self.last_gcs_heartbeat_s is None or t > self.last_gcs_heartbeat_s:
             self.last_gcs_heartbeat_s = t
@@ -314,10 +313,6 @@ class Autopilot:
         if self.mission.items and self.runner.finished:
             self.runner.reset()
         return Result.accept()
-
-    def report_prearm(self) -> list[str]:
-        """Send every failing pre-arm check as "PreArm: ..."; returns them."""
-        return self.prearm.report()
 
     def set_home_here(self) -> None:
         loc = self.location

@@ -151,15 +151,8 @@ class FailsafeMonitor:
         if not prm["FS_GCS_ENABLE"] or hb is None:
             self.gcs_active = False
             return
-        lost = t - hb > prm["FS_GCS_TIMEOUT"]
-        if not lost:
-            if self.gcs_active:
-                self.gcs_active = False
-                ap.text("GCS Failsafe Cleared", Severity.WARNING)
+        if not self._onset("gcs_active", t - hb > prm["FS_GCS_TIMEOUT"], "GCS Failsafe Cleared"):
             return
-        if self.gcs_active:
-            return
-        self.gcs_active = True
         action = GCS_ACTIONS.get(int(prm["FS_GCS_ENABLE"]), RTL)
         if not ap.armed:
             self._announce("GCS")
@@ -183,14 +176,8 @@ class FailsafeMonitor:
             self.rc_active = False
             return
         lost = ap.time_s - p.time_s > prm["RC_FS_TIMEOUT"] or self._rc_low_frames >= RC_LOW_FRAMES
-        if not lost:
-            if self.rc_active and self._rc_low_frames == 0:
-                self.rc_active = False
-                ap.text("Radio Failsafe Cleared", Severity.WARNING)
+        if not self._onset("rc_active", lost, "Radio Failsafe Cleared", may_clear=self._rc_low_frames == 0):
             return
-        if self.rc_active:
-            return
-        self.rc_active = True
         if self._should_disarm():
             self._announce("Radio", "Disarming")
             ap.disarm("radio failsafe", force=True)
@@ -221,6 +208,18 @@ class FailsafeMonitor:
             self.ekf_active = True
             self._act("EKF", LAND)
             ap.text(f"EKF Failsafe: changed to {ap.mode.name} Mode", Severity.CRITICAL)
+
+    def _onset(self, flag: str, lost: bool, cleared: str, may_clear: bool = True) -> bool:
+        """Keep a failsafe's flag: True only the moment it starts; its end announced."""
+        if not lost:
+            if getattr(self, flag) and may_clear:
+                setattr(self, flag, False)
+                self.ap.text(cleared, Severity.WARNING)
+            return False
+        if getattr(self, flag):
+            return False
+        setattr(self, flag, True)
+        return True
 
     # ------------------------------------------------------------------ decisions
     def _option(self, bit: int) -> bool:

@@ -302,7 +302,7 @@ class CommandService:
         ap = self.link.ap
         if ap.armed:
             return TEMP
-        ap.report_prearm()
+        ap.prearm.report()
         return A
 
     def condition_yaw(self, peer, p, frame):
