@@ -263,18 +263,16 @@ def test_reboot_rebuilds_the_autopilot_from_saved_parameters_and_comes_back():
         boots = sitl.get_param("STAT_BOOTCNT")
         w = Watch(sitl)
         before = w.until(lambda m: m.get_type() == "SIMSTATE", 5.0)
-        t_before_ms = w.t_ms
+        t_before_ms = w.until(lambda m: m.get_type() == "SYSTEM_TIME", 5.0).time_boot_ms
         assert sitl.command(M.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, 1).result == M.MAV_RESULT_ACCEPTED
-        acked = time.monotonic()
         back = w.until(mode_is(Mode.STABILIZE), 30.0)              # the first heartbeat after boot
-        gap = time.monotonic() - acked
-        assert gap >= 0.15, gap                                    # silent ~2 s of sim (0.2 s wall)
         for text in ("Initialising ArduPilot", "ArduCopter V4.5.7 (skyloop)", "Frame: QUAD/X",
                      "ArduPilot Ready"):
             assert text in w.texts, w.texts
         assert not back.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED
-        t = w.until(lambda m: m.get_type() == "SYSTEM_TIME", 5.0)
-        assert t.time_boot_ms < t_before_ms                        # millis() from zero again
+        first = w.until(lambda m: m.get_type() == "SYSTEM_TIME", 5.0)
+        # millis() from zero at the reboot, nothing sent for the 2 s the flight controller took
+        assert 1900 <= first.time_boot_ms <= 3200 < t_before_ms, (first.time_boot_ms, t_before_ms)
         assert sitl.get_param("STAT_BOOTCNT") == boots + 1
         assert sitl.get_param("RTL_ALT") == 2500                   # saved parameters
         w.until(lambda m: m.get_type() == "ATTITUDE", 5.0)         # default stream rates again

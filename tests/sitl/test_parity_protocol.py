@@ -123,3 +123,16 @@ def test_battery_failsafe_waits_for_arming_as_arducopter():
     assert h.take("BATTERY_STATUS")[-1].charge_state == M.MAV_BATTERY_CHARGE_STATE_OK
     assert h.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == M.MAV_RESULT_FAILED
     assert "Arm: Battery 1 low voltage failsafe" in h.texts()
+
+
+def test_a_parameter_read_at_boot_takes_effect_after_the_reboot():
+    """MOT_THST_HOVER seeds the hover-thrust estimate when the autopilot starts: set over
+    MAVLink it changes nothing in the running estimate, after a reboot it is the estimate."""
+    h = Harness().ready()
+    learned = h.ap.hover_thrust
+    h.send("param_set", 1, 1, b"MOT_THST_HOVER", 0.42, M.MAV_PARAM_TYPE_REAL32)
+    h.run(0.5)
+    assert h.ap.hover_thrust == learned
+    assert h.command(M.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, 1).result == ACCEPTED
+    h.run(0.05)
+    assert abs(h.ap.hover_thrust - 0.42) < 1e-6
