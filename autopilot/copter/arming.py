@@ -5,7 +5,7 @@ while they fail, or when asked with MAV_CMD_RUN_PREARM_CHECKS)."""
 from __future__ import annotations
 
 from autopilot.copter.api import CopterApi
-from autopilot.copter.fence import FENCE_CIRCLE, FENCE_POLYGON, enabled_fences, fence_names
+from autopilot.copter.fence import FENCE_CIRCLE, FENCE_POLYGON, enabled_fences
 from autopilot.io import Severity
 from autopilot.layout import S_TILT_ERR
 
