@@ -22,13 +22,18 @@ import numpy as np
 
 from autopilot.io import EventKind, Severity
 from sitl.mavlink.codec import mavlink as M
+from sitl.mavlink.boot import RebootSequence
 from sitl.mavlink.commands import CommandService
+from sitl.mavlink.devices import camera_feedback, camera_trigger
 from sitl.mavlink.ftp import FtpService
 from sitl.mavlink.inputs import RC_OVERRIDE_TIMEOUT_S, InputService
-from sitl.mavlink.links import Link, LinkSet, Peer, TcpServerLink, UdpInLink, UdpOutLink
+from sitl.mavlink.links import (LOOPBACK, Link, LinkSet, Peer, TcpServerLink, UdpInLink, UdpOutLink,
+                                bind_address, is_loopback)
 from sitl.mavlink.messages import heartbeat, home_position
 from sitl.mavlink.mission import MissionService
 from sitl.mavlink.params import ParamService, ParamStore
+from sitl.mavlink.signing_key import KeyFile
+from sitl.mavlink.signing_service import SigningService
 from sitl.mavlink.state import VehicleLink
 from sitl.mavlink.streams import Streams
 from sitl.sim_params import LINK_PARAMS, SIM_PARAMS, apply_sim_param
@@ -66,13 +71,28 @@ class ServerConfig:
     default_outs: bool = True
     udp_in_port: int | None = None        # None: UDP_IN_PORT + 10 N; -1: none
     tcp_port: int | None = None           # None: TCP_PORT + 10 N; -1: none
+    bind: str = LOOPBACK                  # address of the listening ports ("0.0.0.0": every interface)
     param_file: Path | None = None        # None: ./skyloop-I<N>.parm
     persist_params: bool = True           # False: neither read nor write the parameter file
-    wipe: bool = False
+    wipe: bool = False                    # forget the saved parameters and signing key
     params: dict[str, float] = field(default_factory=dict)
+    signing_key: bytes | None = field(default=None, repr=False)   # MAVLink 2 signing key to use
+    signing_trust_local_tcp: bool = False  # unsigned OK from TCP clients on 127.0.0.1 (ArduPilot's USB)
 
     def port(self, base: int) -> int:
         return base + PORT_STEP * self.instance
+
+    def param_path(self) -> Path | None:
+        """The parameter file (None: nothing persisted); the signing key file is beside it."""
+        if not self.persist_params:
+            return None
+        return self.param_file or Path.cwd() / f"skyloop-I{self.instance}.parm"
+
+    def listens_beyond_loopback(self) -> bool:
+        """Whether a UDP-in or TCP port is open to other machines (``bind`` not loopback)."""
+        listening = (self.udp_in_port is None or self.udp_in_port > 0) or \
+            (self.tcp_port is None or self.tcp_port > 0)
+        return listening and not is_loopback(bind_address(self.bind))
 
 
 def parse_out(text: str) -> tuple[str, int]:
@@ -101,24 +121,31 @@ class SitlServer:
         takes seconds, longer on a fresh install)."""
         self.cfg = cfg
         self.recorder = None
-        self.stats = {"rx": 0, "tx": 0, "dropped": 0, "handler_errors": 0}
+        self.stats = {"rx": 0, "tx": 0, "dropped": 0, "handler_errors": 0, "signing_rejected": 0}
         # what a user can get wrong -- the vehicle, a --param -- is refused before any
         # socket is opened (so the error never depends on the ports being free)
         flyable_spec(sim_config.vehicle if sim_config is not None else cfg.vehicle)
+        bind = bind_address(cfg.bind)
         table_extra = LINK_PARAMS + SIM_PARAMS
         params = ParameterTable.for_vehicle(cfg.vehicle, extra=table_extra)
         params.set("SYSID_THISMAV", cfg.instance + 1)
         for name, value in cfg.params.items():
             params.set(name, value)
-        self.links = LinkSet(links if links is not None else self._open_links())
+        path = cfg.param_path()
+        keyfile = KeyFile(path.with_suffix(".signing")) if path is not None else None
+        if cfg.wipe and path is not None:
+            path.unlink(missing_ok=True)
+            keyfile.delete()
+        # a damaged key file stops the start here, before any socket is open
+        self.signing = SigningService(keyfile, cfg.signing_key, cfg.signing_trust_local_tcp)
+        self.links = LinkSet(links if links is not None else self._open_links(bind))
+        self.signing.wire(self.links)           # the boot beacon's heartbeats are signed too
         self._beacon = BootBeacon(self.links, cfg.instance + 1, cfg.vehicle).start() if boot_beacon else None
         if sim_config is None:
             sim_config = SimConfig(vehicle=cfg.vehicle, seed=cfg.seed, home=cfg.home, wind=cfg.wind)
         self.sim = Simulation(sim_config, table=params)
         self.link = VehicleLink(self.sim, sysid=cfg.instance + 1, speedup=cfg.speedup)
-        path = (cfg.param_file or Path.cwd() / f"skyloop-I{cfg.instance}.parm") if cfg.persist_params else None
-        if cfg.wipe and path is not None and path.exists():
-            path.unlink()
+        self.signing.attach(self.link, self.text, self._signing_event)
         self.store = ParamStore(params, path, self.sim.spec.name)
         for problem in self.store.load():
             log.warning(problem)
@@ -133,17 +160,20 @@ class SitlServer:
         self.streams = Streams(self.link)
         self.params = ParamService(self.link, self.store, self.text, self.broadcast)
         self.missions = MissionService(self.link, self.text, self.broadcast)
-        self.commands = CommandService(self.link, self.streams, self.text, self.send_autopilot_version)
+        self.boot = RebootSequence(self)
+        self.commands = CommandService(self.link, self.streams, self.text, self.send_autopilot_version,
+                                       self.boot.request)
         self.inputs = InputService(self.link, self.text)
         self.services = (self.inputs, self.commands, self.params, self.missions,
-                         FtpService(self.link))
+                         FtpService(self.link), self.signing)
+        self.boot.count_boot()
         self._events: list = []
         self.sim.autopilot.on_event(self._events.append)
         self._ticks = 0
         self.lateness_s: deque[float] = deque(maxlen=200_000)   # per service tick, s
 
     # -- setup -----------------------------------------------------------------------------
-    def _open_links(self) -> list:
+    def _open_links(self, bind: str) -> list:
         cfg = self.cfg
         links = []
         if cfg.default_outs:
@@ -153,10 +183,10 @@ class SitlServer:
             links.append(UdpOutLink(host, port))
         udp_in = cfg.port(UDP_IN_PORT) if cfg.udp_in_port is None else cfg.udp_in_port
         if udp_in and udp_in > 0:
-            links.append(UdpInLink(udp_in))
+            links.append(UdpInLink(udp_in, bind))
         tcp = cfg.port(TCP_PORT) if cfg.tcp_port is None else cfg.tcp_port
         if tcp and tcp > 0:
-            links.append(TcpServerLink(tcp))
+            links.append(TcpServerLink(tcp, bind))
         return links
 
     def _param_changed(self, name: str, value: float) -> None:
@@ -164,6 +194,10 @@ class SitlServer:
             apply_sim_param(self.sim, name, value)
 
     # -- output ---------------------------------------------------------------------------------
+    def _signing_event(self, text: str, data: dict) -> None:
+        if self.recorder is not None:
+            self.recorder.event(self.sim.time_us, "signing", text, Severity.NOTICE, data)
+
     def _tap_out(self, peer: Peer, data: bytes) -> None:
         self.stats["tx"] += 1
         if self.recorder is not None:
@@ -194,6 +228,8 @@ class SitlServer:
             self.service()
 
     def service(self, poll_timeout_s: float = 0.0) -> None:
+        if self.boot.step(poll_timeout_s):          # rebooting: the link is silent
+            return
         for peer, data in self.links.poll(poll_timeout_s):
             self.receive(peer, data)
         ap = self.sim.autopilot
@@ -205,21 +241,33 @@ class SitlServer:
         self._guard(self._telemetry)
         self._guard(self.params.service)
         self._guard(self.missions.service)
+        self._guard(self.signing.service)
 
     def _telemetry(self) -> None:
         for peer, data in self.streams.due(self.links.peers(), self.sim.time_us):
             peer.send(data)
 
     def receive(self, peer: Peer, data: bytes) -> None:
-        """Bytes from a peer: record, parse (garbage dropped), dispatch each message."""
-        if self.recorder is not None:
-            self.recorder.mavlink(self.sim.time_us, "in", peer.name, data)
+        """Bytes from a peer: parse (garbage dropped); each message that passes signing
+        (when a key is set) is recorded -- the frame as it came, a SETUP_SIGNING without
+        its key -- and dispatched.  The recording thus holds exactly what the services
+        saw, which is what re-simulation feeds them again (it has no key to verify with).
+        While the flight controller reboots nobody reads the link: the bytes are dropped."""
+        if self.boot.booting:
+            self.stats["dropped"] += 1
+            return
+        signing = self.signing
         for msg in peer.parser.feed(data):
             self.stats["rx"] += 1
-            peer.sysid = msg.get_srcSystem()
-            peer.compid = msg.get_srcComponent()
-            if peer.sysid == self.link.sysid and peer.compid == self.link.compid:
+            sysid, compid = msg.get_srcSystem(), msg.get_srcComponent()
+            if sysid == self.link.sysid and compid == self.link.compid:
                 continue                        # our own packets echoed back
+            if signing.active and not signing.admit(peer, msg):
+                self.stats["signing_rejected"] += 1
+                continue
+            peer.sysid, peer.compid = sysid, compid
+            if self.recorder is not None:
+                self.recorder.mavlink(self.sim.time_us, "in", peer.name, msg.get_msgbuf())
             self._guard(self._dispatch, peer, msg)
 
     def _dispatch(self, peer: Peer, msg) -> None:
@@ -239,23 +287,13 @@ class SitlServer:
             log.warning("MAVLink handler failed (input dropped)", exc_info=True)
 
     def _gcs_presence(self) -> None:
-        """While a GCS's heartbeats keep arriving on its own clock, keep it present."""
-        if self.cfg.speedup and self.cfg.speedup <= 1.0:
-            return
-        ap = self.sim.autopilot
-        timeout = ap.params["FS_GCS_TIMEOUT"]
-        now = time.monotonic()
-        for peer in self.links.peers():
-            if peer.last_heartbeat_wall is not None and now - peer.last_heartbeat_wall <= timeout:
-                ap.gcs_heartbeat()
-                return
+        """The GCS's silence, on the clock it is paced on, to the autopilot (presence.py)."""
+        self.inputs.presence.update(SERVICE_TICKS * self.sim.ap_period_us * 1e-6)
 
     def _rc_override_timeout(self) -> None:
         inp = self.inputs
         if inp.override_time > -1e8 and self.sim.time_s - inp.override_time > RC_OVERRIDE_TIMEOUT_S:
-            p = self.sim.pilot
-            p.roll = p.pitch = p.yaw = 0.0
-            p.throttle = 0.0
+            self.sim.rc_released()
             inp.override_time = -1e9
 
     def _flush_events(self) -> None:
@@ -266,6 +304,9 @@ class SitlServer:
                 beat = True
             if ev.kind == EventKind.ITEM_REACHED:
                 self.broadcast(self.link.encoder.mission_item_reached(int(ev.data["seq"])))
+            if ev.kind == EventKind.CAMERA:
+                self.broadcast(camera_feedback(self.link, ev.data))
+                self.broadcast(camera_trigger(self.link, ev.data))
             if ev.kind == EventKind.HOME:
                 data = home_position(self.link)
                 if data:
@@ -324,13 +365,15 @@ class SitlServer:
     def close(self) -> None:
         if self._beacon is not None:
             self._beacon.stop()
+        self.signing.close()
         self.links.close()
 
     def run_metadata(self) -> dict[str, str]:
         """What re-simulating this run needs besides the recorder's own metadata."""
         cfg = self.cfg
         return {"speedup": repr(float(cfg.speedup)), "instance": str(cfg.instance),
-                "sysid": str(self.link.sysid), "service_ticks": str(SERVICE_TICKS)}
+                "sysid": str(self.link.sysid), "service_ticks": str(SERVICE_TICKS),
+                "signing": "on" if self.signing.active else "off"}
 
 
 class BootBeacon:
@@ -390,10 +433,11 @@ def resimulate(recording: dict, inbound: list[tuple[int, str, bytes]], sinks: li
 
     ``recording``: ``tools.logs.resim.recording_config`` of the file (keys ``sim_config``,
     ``parameters``, ``metadata``).  Exact for lockstep and real-time runs alike, with one
-    exception: at a speed-up above 1 (or max) the GCS counted as present while its
-    heartbeats were recent on the *wall* clock, which a re-run cannot know; here it is
-    present from its first to its last recorded heartbeat.  That matters only to a GCS
-    failsafe (FS_GCS_ENABLE), so with it enabled such a run may not re-simulate exactly.
+    exception: a GCS paced on the wall clock has its silence counted in wall time
+    (:mod:`sitl.mavlink.presence`), which a recording does not hold.  The re-run takes the
+    wall clock as simulation time over the speed-up (exact while the run kept pace); at
+    max it keeps the GCS present up to its last recorded heartbeat and counts the silence
+    after it in simulation time.  That matters only to a GCS failsafe (FS_GCS_ENABLE).
     """
     from sitl.recording import Recorder
     from sitl.recording.config import config_from_dict
@@ -415,9 +459,8 @@ def resimulate(recording: dict, inbound: list[tuple[int, str, bytes]], sinks: li
         end_us = int(float(result["sim_time_us"]))
     except (KeyError, ValueError):
         end_us = (inbound[-1][0] if inbound else 0) + 5_000_000
-    gcs_id = int(params.get("SYSID_MYGCS", 255))
-    gcs_span = _gcs_heartbeat_span_us(inbound, gcs_id)
-    presence = cfg.speedup == 0.0 or cfg.speedup > 1.0
+    gcs_span = _gcs_heartbeat_span_us(inbound, int(params.get("SYSID_MYGCS", 255)))
+    server.link.wall = _resim_wall_clock(server.sim, cfg.speedup, gcs_span)
     with Recorder(list(sinks or []) + [truth], kind="run") as rec:
         rec.attach(server.sim)
         sim = server.sim
@@ -435,10 +478,16 @@ def resimulate(recording: dict, inbound: list[tuple[int, str, bytes]], sinks: li
                     peer = peers[name] = Peer(name, silent)
                 server.receive(peer, data)
                 i += 1
-            if presence and gcs_span is not None and gcs_span[0] <= sim.time_us <= gcs_span[1]:
-                sim.autopilot.gcs_heartbeat()
             server.service()
     return truth.parts
+
+
+def _resim_wall_clock(sim: Simulation, speedup: float, gcs_span: tuple[int, int] | None):
+    """The wall clock a re-simulation stands in for the run's (see :func:`resimulate`)."""
+    if speedup > 0.0:
+        return lambda: sim.time_us * 1e-6 / speedup
+    last_us = gcs_span[1] if gcs_span is not None else -1
+    return lambda: 0.0 if sim.time_us <= last_us else float("inf")
 
 
 def _gcs_heartbeat_span_us(inbound, gcs_sysid: int) -> tuple[int, int] | None:

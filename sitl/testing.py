@@ -35,8 +35,11 @@ from pathlib import Path
 from pymavlink import mavutil
 
 from autopilot import Mode
+from autopilot.mission import MissionItem, xy_is_latlon
 from sitl.mavlink.links import UdpOutLink
-from sitl.missionfile import load_mission
+from sitl.mavlink.mission import item_from_msg
+from sitl.mavlink.signing import timestamp_at
+from sitl.missionfile import load_mission, load_plan
 from sitl.server import ServerConfig, SitlServer
 from skyloop.errors import SkyloopError
 
@@ -48,6 +51,38 @@ def free_udp_port() -> int:
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
+
+
+def free_tcp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def lan_ipv4() -> str | None:
+    """A non-loopback IPv4 address of this machine that a socket can bind, or None (a
+    machine with loopback only).  Found without sending anything: a UDP socket
+    "connected" to a routable address reports the interface it would leave by."""
+    candidates = []
+    for probe in ("192.0.2.1", "10.255.255.255", "198.51.100.1"):
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+            try:
+                s.connect((probe, 9))
+                candidates.append(s.getsockname()[0])
+            except OSError:
+                continue
+    with contextlib.suppress(OSError):
+        candidates += socket.gethostbyname_ex(socket.gethostname())[2]
+    for address in candidates:
+        if address.startswith("127.") or address == "0.0.0.0":
+            continue
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+            try:
+                s.bind((address, 0))
+            except OSError:
+                continue
+        return address
+    return None
 
 
 class SitlTimeout(SkyloopError, TimeoutError):
@@ -69,6 +104,10 @@ class SitlClient:
             if msg is not None and (condition is None or condition(msg)):
                 return msg
         raise SitlTimeout(f"no {types} within {timeout} s")
+
+    def wait_statustext(self, text: str, timeout: float = 30.0):
+        """The next STATUSTEXT containing ``text`` (autotest's ``wait_statustext``)."""
+        return self.recv("STATUSTEXT", timeout, lambda m: text in m.text)
 
     def wait_heartbeat(self, timeout: float = 30.0):
         hb = self.recv("HEARTBEAT", timeout, lambda m: m.get_srcComponent() == 1)
@@ -97,6 +136,18 @@ class SitlClient:
             except SitlTimeout:
                 continue
         raise SitlTimeout(f"no COMMAND_ACK for command {command} within {timeout} s")
+
+    def setup_signing(self, key: bytes, link_id: int = 0) -> None:
+        """Install ``key`` on the vehicle (SETUP_SIGNING, initial timestamp = now) and sign
+        everything this client sends from then on; unsigned replies are then refused here
+        too (pymavlink with a key and no allow_unsigned_callback).  Call it once the
+        connection speaks MAVLink 2 (after :meth:`wait_heartbeat`): pymavlink replaces its
+        codec, and forgets the key, when it switches from MAVLink 1."""
+        if not self.mav.mavlink20():
+            raise SkyloopError("setup_signing: the connection still speaks MAVLink 1; wait_heartbeat() first")
+        self.mav.mav.setup_signing_send(self.mav.target_system, self.mav.target_component, list(key),
+                                        timestamp_at(time.time()))
+        self.mav.setup_signing(bytes(key), sign_outgoing=True, link_id=link_id)
 
     def send_heartbeat(self) -> None:
         self.mav.mav.heartbeat_send(M.MAV_TYPE_GCS, M.MAV_AUTOPILOT_INVALID, 0, 0, 0)
@@ -141,22 +192,73 @@ class SitlClient:
         return self.recv("HEARTBEAT", timeout,
                          lambda m: m.get_srcComponent() == 1 and not m.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED)
 
-    def upload_mission(self, items_or_path, timeout: float = 20.0) -> int:
-        """Upload a QGC WPL file or MissionItem list (seq 0 = home); returns the MISSION_ACK type."""
+    def upload_mission(self, items_or_path, timeout: float = 20.0,
+                       mission_type: int = M.MAV_MISSION_TYPE_MISSION) -> int:
+        """Upload a mission file (QGC WPL or .plan: its mission) or a MissionItem list (seq 0 =
+        home for a mission) as ``mission_type``; returns the MISSION_ACK type."""
         items = load_mission(items_or_path) if isinstance(items_or_path, (str, Path)) else items_or_path
         ts, tc = self.mav.target_system, self.mav.target_component
-        self.mav.mav.mission_count_send(ts, tc, len(items), M.MAV_MISSION_TYPE_MISSION)
+        self.mav.mav.mission_count_send(ts, tc, len(items), mission_type)
         end = time.monotonic() + timeout
         while time.monotonic() < end:
-            msg = self.recv(["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], end - time.monotonic())
+            msg = self.recv(["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], end - time.monotonic(),
+                            lambda m: getattr(m, "mission_type", 0) == mission_type)
             if msg.get_type() == "MISSION_ACK":
                 return msg.type
             it = items[msg.seq]
+            if xy_is_latlon(it.command):
+                x, y = int(round(it.x * 1e7)), int(round(it.y * 1e7))
+            else:
+                x, y = int(round(it.x)), int(round(it.y))
             self.mav.mav.mission_item_int_send(ts, tc, it.seq, it.frame, it.command, 0, it.autocontinue,
-                                               it.param1, it.param2, it.param3, it.param4,
-                                               int(round(it.x * 1e7)), int(round(it.y * 1e7)), it.z,
-                                               M.MAV_MISSION_TYPE_MISSION)
+                                               it.param1, it.param2, it.param3, it.param4, x, y, it.z,
+                                               mission_type)
         raise SitlTimeout("mission upload did not finish")
+
+    def upload_plan(self, path, timeout: float = 20.0) -> dict[str, int]:
+        """Upload a mission file's mission, and a .plan's fence and rally points when it has
+        them, as QGroundControl does; returns the MISSION_ACK type of each list sent."""
+        plan = load_plan(path)
+        acks = {"mission": self.upload_mission(plan.mission, timeout)}
+        if plan.fence:
+            acks["fence"] = self.upload_mission(plan.fence, timeout, M.MAV_MISSION_TYPE_FENCE)
+        if plan.rally:
+            acks["rally"] = self.upload_mission(plan.rally, timeout, M.MAV_MISSION_TYPE_RALLY)
+        return acks
+
+    def download_mission(self, mission_type: int = M.MAV_MISSION_TYPE_MISSION,
+                         timeout: float = 20.0) -> list[MissionItem]:
+        """Download a list with MISSION_REQUEST_INT, as QGroundControl and MAVProxy do after
+        an upload; acknowledges it at the end."""
+        ts, tc = self.mav.target_system, self.mav.target_component
+        self.mav.mav.mission_request_list_send(ts, tc, mission_type)
+        count = self.recv("MISSION_COUNT", timeout, lambda m: m.mission_type == mission_type).count
+        items = []
+        for seq in range(count):
+            self.mav.mav.mission_request_int_send(ts, tc, seq, mission_type)
+            msg = self.recv("MISSION_ITEM_INT", timeout, lambda m: m.seq == seq and m.mission_type == mission_type)
+            items.append(item_from_msg(msg))
+        self.mav.mav.mission_ack_send(ts, tc, M.MAV_MISSION_ACCEPTED, mission_type)
+        return items
+
+    def reboot(self, timeout: float = 60.0) -> None:
+        """Reboot the flight controller and wait until it is back, as autotest's
+        ``reboot_sitl``: MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN answered ACCEPTED, then
+        STAT_BOOTCNT one higher (the link is silent while it boots), then a HEARTBEAT."""
+        before = self.get_param("STAT_BOOTCNT")
+        ack = self.command(M.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, 1)
+        if ack.result != M.MAV_RESULT_ACCEPTED:
+            raise SkyloopError(f"reboot refused (result {ack.result})")
+        end = time.monotonic() + timeout
+        while True:
+            try:
+                if self.get_param("STAT_BOOTCNT", timeout=1.0) > before:
+                    break
+            except SitlTimeout:
+                pass                            # still booting: nothing answers
+            if time.monotonic() > end:
+                raise SitlTimeout(f"the vehicle did not come back within {timeout} s of the reboot")
+        self.wait_heartbeat(max(1.0, end - time.monotonic()))
 
     def get_param(self, name: str, timeout: float = 5.0) -> float:
         self.mav.mav.param_request_read_send(self.mav.target_system, self.mav.target_component,
@@ -170,10 +272,11 @@ class SitlClient:
 
 
 class SitlThread:
-    """A SITL server running in a daemon thread until stopped."""
+    """A SITL server running in a daemon thread until stopped: with one UDP-out link to
+    127.0.0.1:``gcs_port``, or (``gcs_port`` None) the links ``cfg`` configures."""
 
-    def __init__(self, cfg: ServerConfig, gcs_port: int) -> None:
-        links = [UdpOutLink("127.0.0.1", gcs_port)]
+    def __init__(self, cfg: ServerConfig, gcs_port: int | None) -> None:
+        links = None if gcs_port is None else [UdpOutLink("127.0.0.1", gcs_port)]
         self.server = SitlServer(cfg, links=links)
         self._stop = threading.Event()
         self.thread = threading.Thread(target=self._run, name="skyloop-sitl", daemon=True)
@@ -215,10 +318,12 @@ def config_for_tests(vehicle: str = "quad-x", speedup: float = 10.0, seed: int =
 
 
 @contextlib.contextmanager
-def sitl_server(gcs_port: int, vehicle: str = "quad-x", speedup: float = 10.0, seed: int = 0, **cfg):
+def sitl_server(gcs_port: int | None, vehicle: str = "quad-x", speedup: float = 10.0, seed: int = 0, **cfg):
     """Start a SITL whose one link sends to UDP 127.0.0.1:``gcs_port`` (and hears replies
     there), for clients that are not pymavlink (MAVProxy, MAVSDK, raw sockets); yield the
-    running :class:`SitlThread`.  Stopping re-raises an error that ended the loop."""
+    running :class:`SitlThread`.  With ``gcs_port`` None it opens the links ``cfg`` asks
+    for instead (``udp_in_port``, ``tcp_port``, ``outs``, ``bind``).  Stopping re-raises an
+    error that ended the loop."""
     runner = SitlThread(config_for_tests(vehicle, speedup, seed, **cfg), gcs_port)
     runner.start()
     try:
@@ -259,5 +364,5 @@ except ImportError:                           # pragma: no cover
     pass
 
 
-__all__ = ["SitlClient", "SitlThread", "SitlTimeout", "free_udp_port", "sitl_instance", "sitl_server",
-           "config_for_tests"]
+__all__ = ["SitlClient", "SitlThread", "SitlTimeout", "free_tcp_port", "free_udp_port", "lan_ipv4",
+           "sitl_instance", "sitl_server", "config_for_tests"]

@@ -18,12 +18,13 @@ import math
 import numpy as np
 
 from autopilot.copter.airframe import Airframe
-from autopilot.copter.arming import prearm_failures
+from autopilot.copter.arming import PrearmReporter, prearm_failures
+from autopilot.copter.ekf_check import EkfCheck
+from autopilot.devices import Devices
 from autopilot.ekf.filter import MAG_DELAY_S
 from autopilot.ekf.layout import FLAG_ATTITUDE, FLAG_CONST_POS_MODE, FLAG_POS_HORIZ_ABS, FLAG_PRED_POS_HORIZ_ABS
 from autopilot.ekf.status import NavFilter
 from autopilot.estimate import euler_of_nb
-from autopilot.copter.ekf_check import EkfCheck
 from autopilot.copter.failsafe import FailsafeMonitor
 from autopilot.copter.fastloop import fast_loop_nb
 from autopilot.io import BatteryReading, Event, EventKind, GpsReading, PilotInput, Result, Severity
@@ -56,7 +57,9 @@ class Autopilot:
     """A multirotor autopilot for one airframe."""
 
     def __init__(self, airframe: Airframe, params: ParameterTable | None = None,
-                 slow_divider: int = 8) -> None:
+                 slow_divider: int = 8, time_s: float = 0.0) -> None:
+        """``time_s``: the clock's start (simulation s; an autopilot rebuilt at a reboot
+        goes on from the host's time, so every reading stays on one clock)."""
         self.airframe = airframe
         self.params = params if params is not None else ParameterTable.for_vehicle(airframe.name)
         self.st = np.zeros(N_ST)
@@ -67,8 +70,8 @@ class Autopilot:
         self.targets = Targets(self.st, self.sp)
         self.slow_divider = slow_divider
         self._ticks = 0
-        self.time_s = 0.0
-        self._slow_last_s = 0.0
+        self.time_s = float(time_s)
+        self._slow_last_s = float(time_s)
         self.nav = NavFilter(self.text)
         self.ekf = self.nav.w                  # the filter's workspace, handed to the fast loop
         self.st[S_MOT_LOST] = -1.0
@@ -99,7 +102,10 @@ class Autopilot:
         self.ekf_check = EkfCheck(self)
         self.failsafe = FailsafeMonitor(self)
         self.mode_obj = MODE_CLASSES[Mode.STABILIZE](self)
+        self.devices = Devices(self, airframe.n_motors)
+        self.camera, self.mount, self.servos = self.devices.camera, self.devices.mount, self.devices.servos
         self.truth_state: np.ndarray | None = None
+        self.prearm = PrearmReporter(self)
 
     # ------------------------------------------------------------------ parameters
     def _param_changed(self, name: str, value: float) -> None:
@@ -134,6 +140,15 @@ class Autopilot:
     def on_event(self, fn) -> None:
         """Call ``fn(event)`` for every event as it is emitted (recorders, links)."""
         self._event_listeners.append(fn)
+
+    @property
+    def event_listeners(self) -> tuple:
+        """Who hears the events (handed on to the autopilot that replaces this one)."""
+        return tuple(self._event_listeners)
+
+    def detach(self) -> None:
+        """Stop hearing parameter changes: this autopilot has been replaced (a reboot)."""
+        self.params.remove_listener(self._param_changed)
 
     def pop_events(self) -> list[Event]:
         out, self.events = self.events, []
@@ -193,8 +208,12 @@ class Autopilot:
         ``pos_ned`` must be relative to this autopilot's EKF origin (:attr:`origin`)."""
         self.truth_state = np.concatenate([q, pos_ned, vel_ned])
 
-    def gcs_heartbeat(self) -> None:
-        self.last_gcs_heartbeat_s = self.time_s
+    def gcs_heartbeat(self, time_s: float | None = None) -> None:
+        """The GCS was last heard at ``time_s`` (simulation s, default now; the host may date
+        it back, :mod:`sitl.mavlink.presence`); it never moves backwards."""
+        t = self.time_s if time_s is None else min(float(time_s), self.time_s)
+        if self.last_gcs_heartbeat_s is None or t > self.last_gcs_heartbeat_s:
+            self.last_gcs_heartbeat_s = t
 
     # ------------------------------------------------------------------ running
     def tick(self) -> np.ndarray:
@@ -249,6 +268,8 @@ class Autopilot:
         else:
             self.sp[SP_SPOOL] = SPOOL_SHUT_DOWN
             self.mode_obj.update_disarmed(dt)
+            self.prearm.update()
+        self.devices.update(dt)
 
     @property
     def motor_commands(self) -> np.ndarray:
@@ -347,7 +368,8 @@ class Autopilot:
         if not force:
             failures = prearm_failures(self)
             if failures:
-                self.text(f"PreArm: {failures[0]}", Severity.CRITICAL)
+                for why in failures:                    # AP_Arming::check_failed while arming
+                    self.text(f"Arm: {why}", Severity.CRITICAL)
                 return Result.deny(failures[0], temporary=True)
         self.armed = True
         self.landed = True
@@ -366,7 +388,7 @@ class Autopilot:
             return Result.deny("vehicle is flying (use force to disarm in the air)")
         self.armed = False
         self.sp[SP_SPOOL] = SPOOL_SHUT_DOWN
-        self.emit(EventKind.DISARMED, f"Disarming motors{': ' + reason if reason else ''}")
+        self.emit(EventKind.DISARMED, "Disarming motors", Severity.INFO, {"reason": reason})
         if self.mission.items and self.runner.finished:
             self.runner.reset()
         return Result.accept()
@@ -405,7 +427,7 @@ class Autopilot:
         new = MODE_CLASSES[mode](self)
         refusal = new.refusal()
         if refusal:
-            self.text(f"Mode change to {mode.name} failed: {refusal}", Severity.WARNING)
+            self.text(f"Mode change to {mode.name} failed: {new.refusal_text(refusal)}", Severity.WARNING)
             return Result.deny(refusal, temporary=True)
         self.mode_obj.exit()
         self.mode_obj = new
@@ -434,7 +456,7 @@ class Autopilot:
         if self.landed:
             self.landed = False
             self._landed_since_s = None
-            self.emit(EventKind.TAKEOFF, "takeoff", Severity.INFO)
+            self.emit(EventKind.TAKEOFF, "takeoff", Severity.DEBUG)     # logged; ArduPilot says nothing
 
     def ground_idle(self) -> None:
         self.sp[SP_SPOOL] = SPOOL_GROUND_IDLE
@@ -485,7 +507,7 @@ class Autopilot:
                 self.landed = True
                 self.land_maybe = False
                 self._idle_since_s = self.time_s
-                self.emit(EventKind.LANDED, "Landed", Severity.INFO)
+                self.emit(EventKind.LANDED, "Landed", Severity.DEBUG)      # logged, not sent
                 self.mode_obj.on_landed()
         else:
             self._landed_since_s = None

@@ -30,8 +30,11 @@ import time
 from collections import defaultdict
 from pathlib import Path
 
+from autopilot.io import Severity
+from sitl.mavlink.signing import redact_secrets
 from sitl.recording import channels as C
 from sitl.recording import foxglove_json as FJ
+from sitl.recording import photos as PH
 from sitl.recording.config import config_to_dict, items_to_list, to_json
 from sitl.recording.encoder import BatchData, EncoderConfig, encode_packet
 from sitl.recording.pipeline import LocalPipeline, PipelineResult, ProcessPipeline, fork_available
@@ -60,7 +63,8 @@ def channel_specs(sim) -> dict[str, ChannelSpec]:
                                 ("/log", "foxglove.Log", FJ.LOG), ("/events", "skyloop.Event", FJ.EVENT),
                                 ("/params", "skyloop.Parameter", FJ.PARAMETER),
                                 ("/mission", "skyloop.Mission", FJ.MISSION),
-                                ("/autopilot/origin", "skyloop.Origin", FJ.ORIGIN)):
+                                ("/autopilot/origin", "skyloop.Origin", FJ.ORIGIN),
+                                (PH.TOPIC, "skyloop.Photo", PH.SCHEMA)):
         specs[topic] = ChannelSpec(topic, name, "jsonschema", schema, "json")
     for topic in ("/mavlink/out", "/mavlink/in"):
         specs[topic] = ChannelSpec(topic, "skyloop/MavlinkPacket", "ros1msg", MAVLINK_STRUCT, "ros1")
@@ -126,6 +130,7 @@ class Recorder:
         sim.observe(self.sampler_tick, C.STATE_PERIOD_US)
         sim.autopilot.on_event(self._on_event)
         sim.autopilot.params.on_change(self._on_param)
+        sim.devices.on_photo(lambda photo: self._add(PH.TOPIC, photo.t_us, PH.encode(photo)))
         self._next_flush_us = t0 + self.batch_period_us
         atexit.register(self._close_at_exit)        # a program that forgets close() loses nothing
 
@@ -168,7 +173,7 @@ class Recorder:
         self._add("/events", t, FJ.dumps({"t_us": t, "time_s": ev.time_s, "kind": ev.kind.value,
                                           "text": ev.text, "severity": int(ev.severity), "data": ev.data}))
         self._add("/log", t, FJ.log_line(t, int(ev.severity), ev.text or ev.kind.value, "autopilot"))
-        if self.telemetry and ev.kind in TEXT_KINDS and ev.text:
+        if self.telemetry and ev.kind in TEXT_KINDS and ev.text and ev.severity <= Severity.INFO:
             self._texts.append((t, int(ev.severity), ev.text))
 
     def _on_param(self, name: str, value: float) -> None:
@@ -176,10 +181,22 @@ class Recorder:
         self._add("/params", t, FJ.dumps({"t_us": t, "name": name, "value": float(value), "source": "change"}))
 
     def mavlink(self, t_us: int, direction: str, peer: str, data: bytes) -> None:
-        """Record one raw MAVLink packet: ``direction`` "in" (from ``peer``) or "out"."""
+        """Record one raw MAVLink packet: ``direction`` "in" (from ``peer``) or "out".  A
+        SETUP_SIGNING in it is recorded without its secret key and initial timestamp (a
+        recording is shared; the key must never be in it)."""
         if direction not in ("in", "out"):
             raise ValueError(f"direction: expected 'in' or 'out', got {direction!r}")
+        if direction == "in":                     # (the vehicle never sends a SETUP_SIGNING)
+            data = redact_secrets(data)
         self._add(f"/mavlink/{direction}", int(t_us), encode_packet(int(t_us), direction, peer, data))
+
+    def event(self, t_us: int, kind: str, text: str, severity: int, data: dict | None = None) -> None:
+        """Record an event that is not the autopilot's (e.g. the MAVLink server's signing:
+        packets refused, key set), on /events and /log like the autopilot's own."""
+        t = int(t_us)
+        self._add("/events", t, FJ.dumps({"t_us": t, "time_s": t * 1e-6, "kind": kind, "text": text,
+                                          "severity": int(severity), "data": data or {}}))
+        self._add("/log", t, FJ.log_line(t, int(severity), text, "mavlink"))
 
     # ------------------------------------------------------------------ batches
     def flush(self) -> None:

@@ -695,7 +695,7 @@ def heartbeat_after(h: Harness):
 def test_arm_disarm_force_and_refusals(h, cmd):
     ack = cmd(h, M.MAV_CMD_COMPONENT_ARM_DISARM, 1)          # no EKF yet: pre-arm fails
     assert ack.result == M.MAV_RESULT_FAILED and (ack.target_system, ack.target_component) == (GCS_SYS, GCS_COMP)
-    assert any(t.startswith("PreArm:") for t in h.texts())
+    assert any(t.startswith("Arm:") for t in h.texts())      # ArduPilot: "Arm: ..." while arming
     assert not h.ap.armed
     h.ready()
     assert cmd(h, M.MAV_CMD_COMPONENT_ARM_DISARM, 1).result == ACCEPTED
@@ -924,7 +924,7 @@ def test_preflight_calibration_and_unknown_commands(h, cmd):
     cmd(h, M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     assert cmd(h, M.MAV_CMD_PREFLIGHT_CALIBRATION, 1).result == M.MAV_RESULT_TEMPORARILY_REJECTED
     assert cmd(h, 31000).result == M.MAV_RESULT_UNSUPPORTED
-    assert cmd(h, M.MAV_CMD_DO_DIGICAM_CONTROL).result == M.MAV_RESULT_UNSUPPORTED
+    assert cmd(h, M.MAV_CMD_DO_SET_CAM_TRIGG_INTERVAL).result == M.MAV_RESULT_UNSUPPORTED   # ArduPilot has no handler
 
 
 def test_commands_for_another_vehicle_get_no_ack(h):
