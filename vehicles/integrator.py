@@ -61,7 +61,7 @@ def post_step_nb(x: np.ndarray, aux: np.ndarray, p: np.ndarray, x0: np.ndarray,
     Renormalises the quaternion, applies the wheel-mode ground constraint, then writes the specific force
     (mean kinematic acceleration over the step minus gravity, body axes) for the IMU.
     """
-    quat_normalize_nb(x, X_QW)
+    quat_normalize_nb(x, np.int64(X_QW))
     if p[P_GROUND_MODE] == 1.0:           # wheels: the constraint (skids are contact forces)
         wheel_contact_nb(x, aux, p)
     vn1, ve1, vd1 = velocity_ned_nb(x)

@@ -114,8 +114,8 @@ def attitude_control_nb(st: np.ndarray, g: np.ndarray, roll_cmd: float, pitch_cm
     pitch_cmd = max(-amax, min(amax, pitch_cmd))
     tc = max(g[G_INPUT_TC], 0.01)
     if shape:
-        _shape_axis(st, 0, roll_cmd - st[S_SH_EUL], tc, g[G_ACCEL_R_MAX], dt, 0.0)
-        _shape_axis(st, 1, pitch_cmd - st[S_SH_EUL + 1], tc, g[G_ACCEL_R_MAX + 1], dt, 0.0)
+        _shape_axis(st, np.int64(0), roll_cmd - st[S_SH_EUL], tc, g[G_ACCEL_R_MAX], dt, 0.0)
+        _shape_axis(st, np.int64(1), pitch_cmd - st[S_SH_EUL + 1], tc, g[G_ACCEL_R_MAX + 1], dt, 0.0)
     else:
         st[S_SH_EUL], st[S_SH_EUL + 1] = roll_cmd, pitch_cmd
         st[S_SH_RATE], st[S_SH_RATE + 1] = 0.0, 0.0
@@ -129,7 +129,7 @@ def attitude_control_nb(st: np.ndarray, g: np.ndarray, roll_cmd: float, pitch_cm
         st[S_SH_RATE + 2] = max(cur - dv, min(cur + dv, yaw_rate_cmd))
         st[S_SH_EUL + 2] += st[S_SH_RATE + 2] * dt
     else:
-        _shape_axis(st, 2, _wrap_pi(yaw_cmd - st[S_SH_EUL + 2]), tc, g[G_ACCEL_Y_MAX], dt, 0.0)
+        _shape_axis(st, np.int64(2), _wrap_pi(yaw_cmd - st[S_SH_EUL + 2]), tc, g[G_ACCEL_Y_MAX], dt, 0.0)
     st[S_SH_EUL + 2] = _wrap_pi(st[S_SH_EUL + 2])
     phi, theta, psi = st[S_SH_EUL], st[S_SH_EUL + 1], st[S_SH_EUL + 2]
     st[S_EUL_TGT], st[S_EUL_TGT + 1], st[S_EUL_TGT + 2] = phi, theta, psi

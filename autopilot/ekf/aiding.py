@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from autopilot.ekf.airdata import fuse_airspeed_nb, fuse_sideslip_nb, init_wind_nb
@@ -94,7 +95,7 @@ def reset_position_nb(e, n: float, east: float, var: float) -> None:
         e.out[j, 7] += dn
         e.out[j, 8] += de
     e.pos_int[0] = e.pos_int[1] = 0.0
-    _zero_rows(e, E_P, 2)
+    _zero_rows(e, np.int64(E_P), np.int64(2))
     e.P[E_P, E_P] = e.P[E_P + 1, E_P + 1] = var
     e.n_reset_pos += 1
 
@@ -111,7 +112,7 @@ def reset_velocity_nb(e, vn: float, ve: float, var: float) -> None:
         e.out[j, 4] += dn
         e.out[j, 5] += de
     e.vel_int[0] = e.vel_int[1] = 0.0
-    _zero_rows(e, E_V, 2)
+    _zero_rows(e, np.int64(E_V), np.int64(2))
     e.P[E_V, E_V] = e.P[E_V + 1, E_V + 1] = var
     e.n_reset_vel += 1
 
@@ -130,8 +131,8 @@ def reset_height_nb(e, down_m: float, var: float, vd: float, vd_var: float) -> N
         e.out[j, 9] += d
         e.out[j, 6] += dv
     e.pos_int[2] = e.vel_int[2] = 0.0
-    _zero_rows(e, E_P + 2, 1)
-    _zero_rows(e, E_V + 2, 1)
+    _zero_rows(e, np.int64(E_P + 2), np.int64(1))
+    _zero_rows(e, np.int64(E_V + 2), np.int64(1))
     e.P[E_P + 2, E_P + 2] = var
     e.P[E_V + 2, E_V + 2] = vd_var
     e.n_reset_hgt += 1
@@ -154,7 +155,7 @@ def reset_yaw_nb(e, yaw: float, yaw_var: float) -> None:
         qq = from_euler(r0, p0, y0 + d)
         e.out[j, 0], e.out[j, 1], e.out[j, 2], e.out[j, 3] = qq
     tilt = 0.5 * e.tilt_var
-    _zero_rows(e, E_TH, 3)
+    _zero_rows(e, np.int64(E_TH), np.int64(3))
     r = dcm(q[0], q[1], q[2], q[3])
     diag = (tilt, tilt, yaw_var)
     for a in range(3):
@@ -280,7 +281,7 @@ def fuse_gps_due_nb(e, g) -> None:
     rv, rvd, rp = _gps_noise(e, g, k)
     t = e.t_filter
     vel_ok, pos_ok = fuse_gps_nb(e, k, rv, rvd, rp, g[G_EK3_VEL_I_GATE], g[G_EK3_POS_I_GATE],
-                                 True, not e.pos_timeout)
+                                 e.aiding == AID_ABSOLUTE, e.pos_timeout == 0)   # vertical velocity too (EK3_SRC1_VELZ GPS)
     if vel_ok:
         e.last_vel_pass_t = t
         e.vel_timeout = 0
@@ -364,7 +365,7 @@ def update_aiding_nb(e, g) -> None:
             for i in range(3):
                 if abs(r[6 + i]) > math.sqrt(0.5):
                     mask |= 1 << (E_BG + i)
-            fuse_constant_position_nb(e, noise * noise, mask)
+            fuse_constant_position_nb(e, noise * noise, np.int64(mask))
             e.last_const_pos_t = t
         return
     pos_used = t - e.last_pos_pass_t <= AID_USED_S

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from autopilot.ekf.fusion import fuse_scalar_nb, gate_sq, innovation_variance_nb
@@ -55,11 +56,11 @@ def fuse_airspeed_nb(e, tas: float, r_var: float, gate_cs: float) -> bool:
     e.h_idx[4], e.h_val[4] = E_W + 1, -ve / h
     innov = tas - h
     e.innov_tas = innov
-    e.var_tas = innovation_variance_nb(e, 5, r_var)
+    e.var_tas = innovation_variance_nb(e, np.int64(5), r_var)
     e.tas_tr = innov * innov / (gate_sq(gate_cs) * e.var_tas)
     if e.tas_tr >= 1.0:
         return False
-    return fuse_scalar_nb(e, 5, innov, r_var, 0)
+    return fuse_scalar_nb(e, np.int64(5), innov, r_var, np.int64(0))
 
 
 @njit(cache=True)
@@ -92,7 +93,7 @@ def fuse_sideslip_nb(e, mask: int) -> bool:
     innov = -by / bx
     e.innov_beta = innov
     r_var = BETA_NOISE_VAR
-    s = innovation_variance_nb(e, n, r_var)
+    s = innovation_variance_nb(e, np.int64(n), r_var)
     e.beta_tr = innov * innov / (gate_sq(500.0) * s)
     innov = max(-0.5, min(0.5, innov))        # EKF3 clips the sideslip innovation
-    return fuse_scalar_nb(e, n, innov, r_var, mask)
+    return fuse_scalar_nb(e, np.int64(n), innov, r_var, np.int64(mask))

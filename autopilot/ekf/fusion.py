@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from autopilot.ekf.layout import E_BA, E_BG, E_MB, E_ME, E_P, E_TH, E_V, E_W, N_E  # noqa: F401
@@ -141,11 +142,11 @@ def fuse_gps_nb(e, k: int, r_vel_ne: float, r_vel_d: float, r_pos: float,
     if vel_ok:
         for i in range(nv):
             n = set_row1_nb(e, E_V + i, 1.0)
-            fuse_scalar_nb(e, n, gps[4 + i] - e.vel[i], r_vel_ne if i < 2 else r_vel_d, 0)
+            fuse_scalar_nb(e, np.int64(n), gps[4 + i] - e.vel[i], r_vel_ne if i < 2 else r_vel_d, np.int64(0))
     if pos_ok and fuse_pos:
         for i in range(2):
             n = set_row1_nb(e, E_P + i, 1.0)
-            fuse_scalar_nb(e, n, gps[1 + i] - e.pos[i], r_pos, 0)
+            fuse_scalar_nb(e, np.int64(n), gps[1 + i] - e.pos[i], r_pos, np.int64(0))
     return vel_ok, pos_ok
 
 
@@ -160,7 +161,7 @@ def fuse_height_nb(e, down_m: float, r_var: float, gate_cs: float, limit: float)
     if e.hgt_tr >= limit:
         return False
     n = set_row1_nb(e, E_P + 2, 1.0)
-    fuse_scalar_nb(e, n, innov, r_var, 0)
+    fuse_scalar_nb(e, np.int64(n), innov, r_var, np.int64(0))
     return True
 
 
@@ -175,4 +176,4 @@ def fuse_constant_position_nb(e, r_var: float, mask: int) -> None:
         e.innov_pos[i] = innov
         e.var_pos[i] = e.P[E_P + i, E_P + i] + r_var
         n = set_row1_nb(e, E_P + i, 1.0)
-        fuse_scalar_nb(e, n, innov, r_var, mask)
+        fuse_scalar_nb(e, np.int64(n), innov, r_var, np.int64(mask))

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from autopilot.ekf.fusion import fuse_scalar_nb, gate_sq, innovation_variance_nb
@@ -63,7 +64,7 @@ def fuse_mag3_nb(e, mx: float, my: float, mz: float, r_var: float, gate_cs: floa
     ok = True
     for a in range(3):
         n = _mag_row(e, a, r, mb[0], mb[1], mb[2])
-        e.var_mag[a] = innovation_variance_nb(e, n, r_var)
+        e.var_mag[a] = innovation_variance_nb(e, np.int64(n), r_var)
         e.innov_mag[a] = meas[a] - (mb[a] + e.mag_b[a])
         e.mag_tr[a] = e.innov_mag[a] ** 2 / (g2 * e.var_mag[a])
         if e.mag_tr[a] >= 1.0:
@@ -76,7 +77,7 @@ def fuse_mag3_nb(e, mx: float, my: float, mz: float, r_var: float, gate_cs: floa
               r[1] * me[0] + r[4] * me[1] + r[7] * me[2],
               r[2] * me[0] + r[5] * me[1] + r[8] * me[2])
         n = _mag_row(e, a, r, mb[0], mb[1], mb[2])
-        fuse_scalar_nb(e, n, meas[a] - (mb[a] + e.mag_b[a]), r_var, 0)
+        fuse_scalar_nb(e, np.int64(n), meas[a] - (mb[a] + e.mag_b[a]), r_var, np.int64(0))
     return True
 
 
@@ -104,11 +105,11 @@ def fuse_yaw_nb(e, yaw_meas: float, r_var: float, gate_cs: float, fuse_on_fail: 
     yaw = math.atan2(r[3], r[0])
     innov = wrap_pi(yaw_meas - yaw)
     e.innov_yaw = innov
-    e.var_yaw = innovation_variance_nb(e, 3, r_var)
+    e.var_yaw = innovation_variance_nb(e, np.int64(3), r_var)
     e.yaw_tr = innov * innov / (gate_sq(gate_cs) * e.var_yaw)
     passed = e.yaw_tr < 1.0
     if passed or fuse_on_fail:
-        fuse_scalar_nb(e, 3, max(-clip, min(clip, innov)), r_var, 0)
+        fuse_scalar_nb(e, np.int64(3), max(-clip, min(clip, innov)), r_var, np.int64(0))
     return passed
 
 
@@ -123,7 +124,7 @@ def fuse_declination_nb(e, decl: float, mask: int) -> None:
     e.h_idx[0], e.h_val[0] = E_ME, -m1 / s
     e.h_idx[1], e.h_val[1] = E_ME + 1, m0 / s
     innov = wrap_pi(decl - math.atan2(m1, m0))
-    fuse_scalar_nb(e, 2, innov, DECLINATION_NOISE_RAD ** 2, mask)
+    fuse_scalar_nb(e, np.int64(2), innov, DECLINATION_NOISE_RAD ** 2, np.int64(mask))
 
 
 @njit(cache=True)

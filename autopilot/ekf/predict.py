@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from autopilot.ekf.layout import (E_BA, E_BG, E_ME, E_MB, E_P, E_TH, E_V, E_W,
@@ -145,14 +146,14 @@ def predict_covariance_nb(e, g, dt: float, da, dv, r, q_var) -> None:
           -dt * r[6], -dt * r[7], -dt * r[8])
     B = e.work_b            # B = A P, 9 x 23
     for c in range(N_E):
-        _a_rows(P, c, dt, da, m, nm, B, 0, c)
+        _a_rows(P, c, dt, da, m, nm, B, np.int64(0), c)
     Bt = e.work_bt          # (A P)^T as 23 x 9 for the second product
     for a in range(9):
         for c in range(N_E):
             Bt[c, a] = B[a, c]
     C = e.work_c            # C = A (A P)^T = A P A^T (symmetric), 9 x 9
     for a in range(9):
-        _a_rows(Bt, a, dt, da, m, nm, C, 0, a)
+        _a_rows(Bt, a, dt, da, m, nm, C, np.int64(0), a)
     for a in range(9):
         for c in range(N_E):
             P[a, c] += B[a, c]
