@@ -30,13 +30,17 @@ from autopilot import Mode
 from autopilot.io import EventKind
 from autopilot.mission import (NAV_LAND, NAV_RETURN_TO_LAUNCH, NAV_TAKEOFF, NAV_WAYPOINT,
                                RELATIVE_FRAMES, MissionItem)
+from autopilot import ParameterTable
 from sitl import argtypes
 from sitl.estimate_errors import EstimateErrors
+from sitl.injection import Injections, apply_initial_sim_params, injections
 from sitl.mavlink.mission import fence_regions
 from sitl.missionfile import load_plan, save_mission
-from sitl.simulation import SimConfig, Simulation
+from sitl.sim_params import SIM_PARAMS
+from sitl.simulation import SimConfig, Simulation, flyable_spec
 from skyloop.errors import MissionError, SkyloopError
 from vehicles import GeoPoint, WindSpec
+from vehicles.layout import AUX_POWER_W
 from vehicles.geodesy import geodetic_to_ned
 from vehicles.wind import turbulence_level
 
@@ -85,6 +89,8 @@ class FlightReport:
     events: list[str] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
     estimator: dict = field(default_factory=dict)     # EstimateErrors.to_dict() while armed
+    energy_wh: float = 0.0                            # electrical energy drawn after the mission start
+    battery_used_mah: float = 0.0                     # charge drawn since power-on
 
     @property
     def ok(self) -> bool:
@@ -96,6 +102,7 @@ class FlightReport:
                 "landing_error_m": None if self.landing_error_m is None else round(self.landing_error_m, 3),
                 "flight_time_s": round(self.flight_time_s, 2), "sim_time_s": round(self.sim_time_s, 2),
                 "disarmed": self.disarmed, "mission_complete": self.mission_complete,
+                "energy_wh": round(self.energy_wh, 3), "battery_used_mah": round(self.battery_used_mah, 1),
                 "estimator": self.estimator, "events": self.events, "notes": self.notes}
 
 
@@ -119,19 +126,26 @@ def _truth_targets(sim: Simulation, items: list[MissionItem], home_true: np.ndar
 def fly(items: list[MissionItem], config: SimConfig, timeout_s: float = 900.0,
         fail_motor: tuple[int, float] | None = None, recorder=None,
         command_line: list[str] | None = None, fence: list[MissionItem] = (),
-        sim_hook=None) -> FlightReport:
+        sim_hook=None, inject: Injections | None = None) -> FlightReport:
     """Fly ``items`` (seq 0 = home) on a new simulation; see the module docstring.
 
     ``recorder``: a :class:`sitl.recording.Recorder` to attach to the simulation (the
     caller closes it); it gets what re-simulating the flight needs as metadata.  ``fence``:
     a plan's fence items (inclusion regions round home, FENCE_ENABLE decides whether they
-    act); ``sim_hook(sim)``: called once the simulation exists (tests watch it)."""
-    sim = Simulation(config)
+    act); ``sim_hook(sim)``: called once the simulation exists (tests watch it);
+    ``inject``: settings, GCS loss and gust during the flight (:mod:`sitl.injection`).
+    ``config.params`` may hold ``SIM_*`` parameters: they act from the start."""
+    table = ParameterTable.for_vehicle(flyable_spec(config.vehicle).name, extra=SIM_PARAMS)
+    sim = Simulation(config, table=table)
+    apply_initial_sim_params(sim)
+    inject = inject if inject else None
+    for _, name, value in (inject.set_at if inject is not None else ()):
+        table.check(name, value)                  # a bad name fails now, not mid-flight
     if fail_motor is not None and not 1 <= fail_motor[0] <= sim.model.n_inputs:
         raise SkyloopError(f"--fail-motor: motor {fail_motor[0]} does not exist; {sim.spec.name} "
                            f"has motors 1-{sim.model.n_inputs}")
     if recorder is not None:
-        _attach_recorder(recorder, sim, items, config, timeout_s, fail_motor, command_line, fence)
+        _attach_recorder(recorder, sim, items, config, timeout_s, fail_motor, command_line, fence, inject)
     ap = sim.autopilot
     notes: list[str] = []
     ap.mission.replace(items)
@@ -161,7 +175,11 @@ def fly(items: list[MissionItem], config: SimConfig, timeout_s: float = 900.0,
         return FlightReport(config.vehicle, Exit.MODE_REFUSED, reports, 0.0, None, 0.0, sim.time_s,
                             not ap.armed, False, notes=[f"AUTO refused: {result.reason}"])
     t_arm = sim.time_s
+    if inject is not None:
+        inject.start(sim, t_arm)
     max_tilt = 0.0
+    energy_j = 0.0
+    sample_dt_s = SAMPLE_EVERY_TICKS * sim.ap_period_us * 1e-6
     mission_done = False
     landing_target = home_true.copy()
     events: list[str] = []
@@ -176,10 +194,13 @@ def fly(items: list[MissionItem], config: SimConfig, timeout_s: float = 900.0,
             sim.aircraft.set_motor_failure(1 << (fail_motor[0] - 1), 0.0)
             notes.append(f"motor {fail_motor[0]} failed at {sim.time_s:.1f} s")
             fail_motor = None
+        if inject is not None and sim.time_s - t_arm >= inject.next_s:
+            inject.fire(sim, sim.time_s - t_arm)
         if k % SAMPLE_EVERY_TICKS:
             continue
         pos = sim.aircraft.position_ned
         max_tilt = max(max_tilt, sim.tilt_deg())
+        energy_j += float(sim.aircraft.aux[AUX_POWER_W]) * sample_dt_s
         if k % (SAMPLE_EVERY_TICKS * ESTIMATE_EVERY_SAMPLES) == 0:
             errors.sample(sim)
         for r in reports:
@@ -215,18 +236,21 @@ def fly(items: list[MissionItem], config: SimConfig, timeout_s: float = 900.0,
     pos = sim.aircraft.position_ned
     landing_error = float(math.hypot(*(pos[0:2] - landing_target[0:2]))) if not ap.armed else None
     flight_time = sim.time_s - t_arm
-    notes += sim.devices.notes
+    notes += sim.devices.notes + (inject.notes if inject is not None else [])
     return FlightReport(config.vehicle, exit_reason, reports, max_tilt, landing_error, flight_time,
                         sim.time_s, not ap.armed, mission_done or _last_nav_reached(reports),
-                        events, notes, errors.to_dict())
+                        events, notes, errors.to_dict(), energy_j / 3600.0,
+                        sim.aircraft.battery_state["used_ah"] * 1000.0)
 
 
 def _attach_recorder(recorder, sim: Simulation, items: list[MissionItem], config: SimConfig,
-                     timeout_s: float, fail_motor, command_line, fence=()) -> None:
+                     timeout_s: float, fail_motor, command_line, fence=(), inject=None) -> None:
     from sitl.recording.config import items_to_list, to_json
     fly_meta = {"mission": to_json(items_to_list(items)), "timeout_s": repr(float(timeout_s)),
                 "fail_motor": to_json(list(fail_motor) if fail_motor else None),
                 "fence": to_json(items_to_list(list(fence)))}
+    if inject is not None:
+        fly_meta["inject"] = to_json(inject.to_dict())
     recorder.attach(sim, config=config, command_line=command_line, metadata={"fly": fly_meta},
                     attachments=[("mission.waypoints", "text/plain", _mission_text(items).encode())])
 
@@ -278,7 +302,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--fail-motor", default=None, metavar="I@T", help="fail motor I (1-based) T s after arming")
     p.add_argument("--timeout", type=argtypes.positive_seconds, default=900.0, metavar="S", help="simulated-time limit")
     p.add_argument("--json", action="store_true")
-    p.add_argument("--param", action="append", type=argtypes.name_value, default=[], metavar="NAME=VALUE", help="set an autopilot parameter")
+    p.add_argument("--param", action="append", type=argtypes.name_value, default=[], metavar="NAME=VALUE",
+                   help="set an autopilot or SIM_* parameter (e.g. SIM_BATT_SOC=40) before the flight")
+    p.add_argument("--set-at", action="append", default=[], metavar="T:NAME=VALUE",
+                   help="set a parameter T s after arming, e.g. 30:SIM_GPS_DISABLE=1 (repeatable)")
+    p.add_argument("--gcs-loss", type=argtypes.positive_seconds, default=None, metavar="T",
+                   help="a ground station beats at 1 Hz until T s after arming, then falls silent")
+    p.add_argument("--gust", default=None, metavar="SPEED,DIR_DEG,START_S,DURATION_S",
+                   help="a 1-cosine gust peaking at SPEED m/s from DIR_DEG, START_S after arming")
     log = p.add_mutually_exclusive_group()
     log.add_argument("--log", default=None, metavar="PATH",
                      help="flight recording (MCAP); default flights/<UTC time>-<vehicle>.mcap")
@@ -286,11 +317,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _fly_recorded(items, config: SimConfig, args: argparse.Namespace, fail,
-                  fence=()) -> tuple[FlightReport, Path]:
+                  fence=(), inject=None) -> tuple[FlightReport, Path]:
     from sitl.recording import Recorder, finalise_on_signals
     path = Path(args.log) if args.log else default_log_path(args.vehicle)
     with finalise_on_signals(), Recorder.to_file(path, kind="fly", telemetry=True) as rec:
-        report = fly(items, config, args.timeout, fail, recorder=rec, command_line=sys.argv, fence=fence)
+        report = fly(items, config, args.timeout, fail, recorder=rec, command_line=sys.argv, fence=fence,
+                     inject=inject)
         rec.close({"report": report.to_dict(), "ended": "completed"})
     if rec.failed:
         print(f"skyloop fly: warning: the flight log {path} is incomplete (write failed)", file=sys.stderr)
@@ -313,11 +345,12 @@ def cmd_fly(args: argparse.Namespace) -> int:
     config = SimConfig(vehicle=args.vehicle, seed=args.seed,
                        wind=WindSpec(speed, direction, turbulence_w20_m_s=w20), params=params)
     fail = _parse_fail(args.fail_motor) if args.fail_motor else None
+    inject = injections(args)
     log_path = None
     if args.no_log:
-        report = fly(items, config, args.timeout, fail, fence=plan.fence)
+        report = fly(items, config, args.timeout, fail, fence=plan.fence, inject=inject)
     else:
-        report, log_path = _fly_recorded(items, config, args, fail, plan.fence)
+        report, log_path = _fly_recorded(items, config, args, fail, plan.fence, inject)
     if args.json:
         print(json.dumps(report.to_dict(), indent=2))
     else:

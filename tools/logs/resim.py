@@ -88,6 +88,7 @@ def recording_config(flight: FlightLog) -> dict:
 def resimulate_fly(cfg: dict) -> list[np.ndarray]:
     """Fly the recorded mission again (same config, seed, options) and return its truth."""
     from sitl.fly import fly
+    from sitl.injection import Injections
     from sitl.recording import Recorder
     fly_meta = cfg["fly"]
     try:
@@ -95,12 +96,14 @@ def resimulate_fly(cfg: dict) -> list[np.ndarray]:
         timeout_s = float(fly_meta["timeout_s"])
         fail = json.loads(fly_meta.get("fail_motor", "null"))
         fence = items_from_list(json.loads(fly_meta.get("fence", "[]")))
+        inject = Injections.from_dict(json.loads(fly_meta.get("inject", "{}")))
     except (KeyError, ValueError) as exc:
         raise LogError(f"recording lacks the fly options needed to re-simulate: {exc}") from None
     config = config_from_dict(cfg["sim_config"])
     sink = TruthSink()
     with Recorder([sink], kind="fly") as rec:
-        fly(items, config, timeout_s, tuple(fail) if fail else None, recorder=rec, fence=fence)
+        fly(items, config, timeout_s, tuple(fail) if fail else None, recorder=rec, fence=fence,
+            inject=inject)
     return sink.parts
 
 
