@@ -91,6 +91,7 @@ class FlightReport:
     estimator: dict = field(default_factory=dict)     # EstimateErrors.to_dict() while armed
     energy_wh: float = 0.0                            # electrical energy drawn after the mission start
     battery_used_mah: float = 0.0                     # charge drawn since power-on
+    landing_offset_m: tuple[float, float] | None = None   # where it landed - where it meant to, N and E
 
     @property
     def ok(self) -> bool:
@@ -103,6 +104,7 @@ class FlightReport:
                 "flight_time_s": round(self.flight_time_s, 2), "sim_time_s": round(self.sim_time_s, 2),
                 "disarmed": self.disarmed, "mission_complete": self.mission_complete,
                 "energy_wh": round(self.energy_wh, 3), "battery_used_mah": round(self.battery_used_mah, 1),
+                "landing_offset_m": None if self.landing_offset_m is None else [round(v, 3) for v in self.landing_offset_m],
                 "estimator": self.estimator, "events": self.events, "notes": self.notes}
 
 
@@ -234,13 +236,14 @@ def fly(items: list[MissionItem], config: SimConfig, timeout_s: float = 900.0,
             notes.append("mission ended without landing: RTL")
             landing_target = home_true.copy()
     pos = sim.aircraft.position_ned
-    landing_error = float(math.hypot(*(pos[0:2] - landing_target[0:2]))) if not ap.armed else None
+    offset = (float(pos[0] - landing_target[0]), float(pos[1] - landing_target[1])) if not ap.armed else None
+    landing_error = math.hypot(*offset) if offset is not None else None
     flight_time = sim.time_s - t_arm
     notes += sim.devices.notes + (inject.notes if inject is not None else [])
     return FlightReport(config.vehicle, exit_reason, reports, max_tilt, landing_error, flight_time,
                         sim.time_s, not ap.armed, mission_done or _last_nav_reached(reports),
                         events, notes, errors.to_dict(), energy_j / 3600.0,
-                        sim.aircraft.battery_state["used_ah"] * 1000.0)
+                        sim.aircraft.battery_state["used_ah"] * 1000.0, offset)
 
 
 def _attach_recorder(recorder, sim: Simulation, items: list[MissionItem], config: SimConfig,

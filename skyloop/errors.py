@@ -38,3 +38,8 @@ class LogError(SkyloopError, ValueError):
 class SimulationError(SkyloopError, RuntimeError):
     """The simulation was asked for something it cannot do in its present state (e.g.
     reboot the autopilot while it is armed)."""
+
+
+class CampaignError(SkyloopError, ValueError):
+    """A flight-test campaign's spec is malformed, names something that does not exist, or
+    asks for the impossible; or its output directory does not fit the campaign."""

@@ -1,0 +1,1 @@
+"""Flight-test campaigns (sitl.campaign)."""
