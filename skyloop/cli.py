@@ -21,6 +21,9 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
             "start the SITL: simulated vehicle + autopilot speaking MAVLink (UDP 14550/14540, TCP 5760)"),
     "fly": ("sitl.fly:cmd_fly", "sitl.fly:add_arguments",
             "fly a mission file headless in lockstep and report (no network)"),
+    "campaign": ("sitl.campaign.cli:cmd_campaign", "sitl.campaign.cli:add_arguments",
+                 "fly many seeded missions over a grid of conditions and failures (local cores or "
+                 "Dask); `campaign report DIR` rebuilds the summary and HTML report"),
     "bench": ("tools.bench.loop:cmd_bench", "tools.bench.loop:add_arguments",
               "measure physics steps/s and the whole loop's real-time factor"),
     "info": ("tools.logs.commands:cmd_info", "tools.logs.commands:add_info_args",

@@ -6,3 +6,6 @@ Modules: ``spec`` (the TOML spec, checked with line-numbered errors), ``criteria
 pass expressions), ``grid`` (cells x seeds, SeedSequence seeds), ``flights`` (one flight
 and its row).
 """
+from sitl.campaign.runner import run
+
+__all__ = ["run"]

@@ -22,7 +22,7 @@ from pathlib import Path
 log = logging.getLogger(__name__)
 
 CONDITION_COLUMNS = {
-    "flight_id": "string", "cell": "string", "vehicle": "string", "mission": "string",
+    "flight_id": "string", "flight_index": "int64", "cell": "string", "vehicle": "string", "mission": "string",
     "seed_index": "int64", "seed": "int64", "wind_speed_m_s": "float64", "wind_dir_deg": "float64",
     "turbulence": "string", "turbulence_w20_m_s": "float64", "gust_m_s": "float64",
     "gust_dir_deg": "float64", "gust_start_s": "float64", "gust_duration_s": "float64",
@@ -55,6 +55,7 @@ class Flight:
     ``mission_path`` the file itself (absolute)."""
 
     flight_id: str
+    flight_index: int                      # position in the campaign's flight list
     cell: str
     vehicle: str
     mission: str
@@ -98,7 +99,7 @@ class Flight:
 
     def condition_row(self) -> dict:
         g = self.gust or (0.0, 0.0, None, None)
-        return {"flight_id": self.flight_id, "cell": self.cell, "vehicle": self.vehicle, "mission": self.mission,
+        return {"flight_id": self.flight_id, "flight_index": self.flight_index, "cell": self.cell, "vehicle": self.vehicle, "mission": self.mission,
                 "seed_index": self.seed_index, "seed": self.seed, "wind_speed_m_s": self.wind_speed_m_s,
                 "wind_dir_deg": self.wind_dir_deg, "turbulence": self.turbulence,
                 "turbulence_w20_m_s": self.turbulence_w20_m_s, "gust_m_s": g[0], "gust_dir_deg": g[1],
@@ -117,11 +118,24 @@ class FlightOptions:
     cwd: str = field(default_factory=os.getcwd)
 
 
-def run_flight(flight: Flight, options: FlightOptions) -> dict:
-    """Fly one flight; its result row (never raises for a flight that fails or breaks)."""
+def _blank_row(flight: Flight, options: FlightOptions) -> dict:
     row = flight.condition_row()
     row.update({k: None for k in METRIC_COLUMNS})
     row.update(command=flight.command(options.cwd), worker=f"{socket.gethostname()}:{os.getpid()}", log=None)
+    return row
+
+
+def error_row(flight: Flight, options: FlightOptions, status: str, reason: str, wall_s: float = 0.0) -> dict:
+    """The row of a flight that gave no report (its worker died, it hung)."""
+    row = _blank_row(flight, options)
+    row.update(status=status, error=reason, wall_s=wall_s)
+    judge(row, options.criteria)
+    return row
+
+
+def run_flight(flight: Flight, options: FlightOptions) -> dict:
+    """Fly one flight; its result row (never raises for a flight that fails or breaks)."""
+    row = _blank_row(flight, options)
     t0 = time.perf_counter()
     try:
         report = _fly(flight, options.wall_timeout_s, recorder_path=_log_path(flight, options, "all"))

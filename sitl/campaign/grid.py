@@ -80,7 +80,7 @@ def flights(spec: CampaignSpec) -> list[Flight]:
             gust = ((c["gust_m_s"], c["gust_dir_deg"], c["gust_start_s"], c["gust_duration_s"])
                     if c["gust_m_s"] > 0.0 else None)
             out.append(Flight(
-                flight_id=f"{key:08x}-{k:05d}", cell=label, vehicle=cell["vehicle"],
+                flight_id=f"{key:08x}-{k:05d}", flight_index=len(out), cell=label, vehicle=cell["vehicle"],
                 mission=spec.missions[cell["mission"]], mission_path=str(spec.mission_paths[cell["mission"]]),
                 seed_index=k, seed=int(sim_ss.generate_state(1, np.uint32)[0]),
                 wind_speed_m_s=c["wind_speed_m_s"], wind_dir_deg=c["wind_dir_deg"],

@@ -1,6 +1,7 @@
 """Campaign specs: checked before any flight with errors that name the line; the grid and
 its seeds are deterministic; criteria are evaluated safely."""
 import re
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -79,7 +80,8 @@ def test_seeds_are_deterministic_and_stable_when_the_grid_grows(tmp_path):
     assert not {f.seed for f in a} & {f.seed for f in other_seed}
     grown = flights(load_spec(_write(tmp_path, GOOD.replace("[0, 6]", "[0, 6, 9]"))))
     by_id = {f.flight_id: f for f in grown}
-    assert all(by_id[f.flight_id] == f for f in a)        # the old cells' flights are unchanged
+    same = [replace(by_id[f.flight_id], flight_index=f.flight_index) == f for f in a]
+    assert all(same)                                      # the old cells' flights are unchanged
     assert len(grown) == len(a) * 3 // 2
 
 
@@ -120,6 +122,14 @@ def test_a_bad_spec_fails_naming_the_line(tmp_path, old, new, needle, words):
 def test_invalid_toml_names_its_line(tmp_path):
     message = _error(tmp_path, GOOD.replace("seeds = 3", "seeds = = 3"))
     assert "not valid TOML" in message and "line 4" in message
+
+
+def test_no_flight_flies_for_a_bad_spec(tmp_path):
+    from tests.recordings import run_cli
+    path = _write(tmp_path, GOOD.replace("seeds = 3", "seedz = 3"))
+    proc = run_cli("campaign", str(path), "--out", str(tmp_path / "out"))
+    assert proc.returncode == 2 and f"{path}:4: campaign.seedz: unknown key" in proc.stderr
+    assert not (tmp_path / "out").exists()
 
 
 @pytest.mark.parametrize("text, row, expected", [

@@ -1,0 +1,139 @@
+"""The local scheduler: flights in worker processes, one Parquet part per task, resume,
+a dead worker or a hung flight as an error row, Ctrl-C and SIGKILL lose nothing."""
+import json
+import os
+import shlex
+import signal
+import subprocess
+import sys
+import time
+
+import pyarrow.parquet as pq
+import pytest
+
+import sitl.campaign.local as local
+import sitl.campaign.tasks as tasks
+from sitl.campaign import run
+from sitl.campaign.flights import COLUMNS, run_flight
+from sitl.campaign.runner import execute
+from skyloop.errors import CampaignError
+from tests.paths import ROOT
+from tests.recordings import run_cli
+from tests.sitl.campaign.helpers import metrics, small_spec
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """A 4-flight campaign on 2 workers, and its rows."""
+    tmp = tmp_path_factory.mktemp("ref")
+    out = tmp / "out"
+    table = run(small_spec(tmp), out, workers=2)
+    return out, table.to_pylist()
+
+
+def test_rows_hold_every_column_and_reproduce_with_their_command(reference):
+    out, rows = reference
+    assert len(rows) == 4 and all(r["status"] == "flown" and r["passed"] for r in rows)
+    table = pq.read_table(out / "flights")
+    assert table.schema.names == list(COLUMNS) and table.num_rows == 4
+    assert len(list((out / "flights").glob("part-*.parquet"))) >= 2          # one per task
+    assert {r["worker"] for r in rows} and len({r["worker"] for r in rows}) == 2
+    windy = next(r for r in rows if r["wind_speed_m_s"] > 0)
+    words = shlex.split(windy["command"])
+    assert words[:2] == ["skyloop", "fly"]
+    proc = subprocess.run([sys.executable, "-m", "skyloop", *words[1:], "--no-log", "--json"],
+                          capture_output=True, text=True, cwd=ROOT, timeout=120)
+    report = json.loads(proc.stdout)
+    for key in ("landing_error_m", "max_tilt_deg", "energy_wh", "flight_time_s", "exit"):
+        assert report[key] == windy[key], key
+
+
+def test_a_campaign_reruns_identically_and_resume_of_a_finished_one_flies_nothing(reference, tmp_path):
+    _, rows = reference
+    again = run(small_spec(tmp_path, seeds=1), tmp_path / "again", workers=1).to_pylist()
+    assert len(again) == 2
+    assert metrics(again) == {k: v for k, v in metrics(rows).items() if k in metrics(again)}
+    outcome = execute(small_spec(tmp_path, seeds=1), tmp_path / "again", workers=1, resume=True)
+    assert outcome.flown == 0 and outcome.table.num_rows == 2
+
+
+def test_an_output_directory_is_not_overwritten_nor_resumed_with_another_spec(reference, tmp_path):
+    out, _ = reference
+    with pytest.raises(CampaignError, match="--resume to finish it"):
+        execute(small_spec(tmp_path), out)
+    with pytest.raises(CampaignError, match="differ"):
+        execute(small_spec(tmp_path, seeds=3), out, resume=True)
+
+
+def _crash_on(flight_id: str, how: str):
+    real = run_flight
+
+    def patched(flight, options):
+        if flight.flight_id == flight_id:
+            if how == "crash":
+                os._exit(7)
+            time.sleep(3600)
+        return real(flight, options)
+    return patched
+
+
+@pytest.mark.parametrize("how", ["crash", "hang"])
+def test_a_dead_worker_or_a_hung_flight_is_an_error_row_and_the_campaign_goes_on(tmp_path, monkeypatch, how):
+    if local._context().get_start_method() != "fork":
+        pytest.skip("the patched worker needs fork")
+    spec = small_spec(tmp_path, seeds=3, winds=(0,), wall_timeout_s=120.0 if how == "crash" else 5.0)
+    from sitl.campaign.grid import flights
+    from sitl.campaign.spec import load_spec
+    victim = flights(load_spec(spec))[1].flight_id            # the middle of the only batch
+    monkeypatch.setattr(local, "run_flight", _crash_on(victim, how))
+    monkeypatch.setattr(local, "HARD_TIMEOUT_GRACE_S", 0.0)
+    monkeypatch.setattr(local, "HARD_TIMEOUT_FACTOR", 1.0)
+    monkeypatch.setattr(tasks, "TASKS_PER_WORKER", 1)           # one task of three flights
+    outcome = execute(spec, tmp_path / "out", workers=1)
+    rows = {r["flight_id"]: r for r in outcome.table.to_pylist()}
+    assert len(rows) == 3
+    bad = rows.pop(victim)
+    assert bad["status"] == ("crash" if how == "crash" else "timeout") and not bad["passed"]
+    assert ("exit code 7" if how == "crash" else "worker killed") in bad["error"]
+    assert all(r["status"] == "flown" and r["passed"] for r in rows.values())
+    assert len(list((tmp_path / "out" / "flights").glob("part-*"))) == 2   # the cut task, then the rest
+
+
+def test_a_flight_past_its_wall_clock_limit_is_a_timeout_row(tmp_path):
+    outcome = execute(small_spec(tmp_path, seeds=1, winds=(0,), wall_timeout_s=0.3), tmp_path / "out", workers=1)
+    (row,) = outcome.table.to_pylist()
+    assert row["status"] == "timeout" and "0.3 s exceeded" in row["error"] and not row["passed"]
+
+
+def _start(spec, out, *extra) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "skyloop", "campaign", str(spec), "--out", str(out),
+                             "--workers", "1", "--no-report", *extra], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _wait_for_parts(out, n: int, proc, timeout_s: float = 120.0) -> None:
+    end = time.monotonic() + timeout_s
+    while len(list((out / "flights").glob("part-*.parquet"))) < n:
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < end, "no task finished"
+        time.sleep(0.1)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL])
+def test_an_interrupted_campaign_resumes_with_no_flight_lost_or_repeated(tmp_path, sig):
+    spec = small_spec(tmp_path, seeds=3, winds=(0,))
+    out = tmp_path / "out"
+    proc = _start(spec, out)
+    _wait_for_parts(out, 1, proc)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    kept = pq.read_table(out / "flights").num_rows
+    assert 0 < kept < 3
+    if sig == signal.SIGINT:
+        assert proc.returncode == 130 and "interrupted" in err and "--resume" in err
+    again = run_cli("campaign", str(spec), "--out", str(out), "--resume", "--no-report", "--json")
+    assert again.returncode == 0, again.stderr
+    summary = json.loads(again.stdout)
+    assert summary["complete"] and summary["overall"]["flights"] == 3
+    ids = pq.read_table(out / "flights").column("flight_id").to_pylist()
+    assert len(ids) == len(set(ids)) == 3
