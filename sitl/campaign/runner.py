@@ -83,6 +83,9 @@ def make_scheduler(name: str, workers: int, address: str | None):
     if name == "local":
         from sitl.campaign.local import LocalScheduler
         return LocalScheduler(workers)
+    if name == "dask":
+        from sitl.campaign.dask_scheduler import DaskScheduler
+        return DaskScheduler(workers, address)
     raise CampaignError(f"scheduler {name!r}: expected one of {SCHEDULERS}")
 
 
@@ -99,12 +102,12 @@ def execute(spec: CampaignSpec | str | Path, out: str | Path | None = None, work
         raise CampaignError(f"--workers {workers}: expected at least 1")
     out = Path(out) if out is not None else default_out(spec)
     flight_list = expand(spec)
+    sched = make_scheduler(scheduler, workers, address)
     prepare(out, manifest(spec, flight_list), spec.text, resume)
     done = done_ids(out)
     todo = [f for f in flight_list if f.flight_id not in done]
     options = FlightOptions(criteria=tuple(spec.criteria), wall_timeout_s=spec.wall_timeout_s,
                             keep_logs=keep_logs, logs_dir=str((out / "logs").resolve()))
-    sched = make_scheduler(scheduler, workers, address)
     t0 = time.perf_counter()
     interrupted = False
     bar = None
