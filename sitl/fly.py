@@ -38,7 +38,7 @@ from sitl.mavlink.mission import fence_regions
 from sitl.missionfile import load_plan, save_mission
 from sitl.sim_params import SIM_PARAMS
 from sitl.simulation import SimConfig, Simulation, flyable_spec
-from skyloop.errors import MissionError, SkyloopError
+from skyloop.errors import SkyloopError
 from vehicles import GeoPoint, WindSpec
 from vehicles.layout import AUX_POWER_W
 from vehicles.geodesy import geodetic_to_ned
@@ -332,28 +332,38 @@ def _fly_recorded(items, config: SimConfig, args: argparse.Namespace, fail,
     return report, path
 
 
-def cmd_fly(args: argparse.Namespace) -> int:
-    try:
-        plan = load_plan(args.mission)
-        items = plan.mission
-    except MissionError as exc:
-        print(f"skyloop fly: error: {exc}", file=sys.stderr)
-        return 2
+@dataclass
+class FlightSetup:
+    """What a ``skyloop fly`` command line flies (:func:`setup_from_args`)."""
+
+    plan: object                      # sitl.missionfile.Plan
+    config: SimConfig
+    fail_motor: tuple[int, float] | None
+    inject: Injections
+    timeout_s: float
+
+
+def setup_from_args(args: argparse.Namespace) -> FlightSetup:
+    """The flight ``skyloop fly ARGS`` describes; MissionError / SkyloopError if it cannot."""
+    plan = load_plan(args.mission)
     speed, direction = _parse_wind(args.wind) if args.wind else (0.0, 0.0)
     try:
         w20 = turbulence_level(args.turbulence)
     except ValueError as exc:
         raise SkyloopError(str(exc)) from None
-    params = dict(args.param)
     config = SimConfig(vehicle=args.vehicle, seed=args.seed,
-                       wind=WindSpec(speed, direction, turbulence_w20_m_s=w20), params=params)
+                       wind=WindSpec(speed, direction, turbulence_w20_m_s=w20), params=dict(args.param))
     fail = _parse_fail(args.fail_motor) if args.fail_motor else None
-    inject = injections(args)
+    return FlightSetup(plan, config, fail, injections(args), args.timeout)
+
+
+def cmd_fly(args: argparse.Namespace) -> int:
+    s = setup_from_args(args)
     log_path = None
     if args.no_log:
-        report = fly(items, config, args.timeout, fail, fence=plan.fence, inject=inject)
+        report = fly(s.plan.mission, s.config, s.timeout_s, s.fail_motor, fence=s.plan.fence, inject=s.inject)
     else:
-        report, log_path = _fly_recorded(items, config, args, fail, plan.fence, inject)
+        report, log_path = _fly_recorded(s.plan.mission, s.config, args, s.fail_motor, s.plan.fence, s.inject)
     if args.json:
         print(json.dumps(report.to_dict(), indent=2))
     else:

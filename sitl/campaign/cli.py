@@ -9,7 +9,7 @@ from pathlib import Path
 from sitl.campaign.results import read_flights, read_manifest
 from sitl.campaign.runner import KEEP_LOGS, SCHEDULERS, execute
 from sitl.campaign.summary import render, summarise, write_summary
-from skyloop.errors import CampaignError
+from skyloop.errors import CampaignError, SkyloopError
 
 EXIT_FAILED, EXIT_INTERRUPTED = 1, 130
 
@@ -30,17 +30,21 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _finish(out: Path, rows: list[dict], manifest: dict, args, run_line: str = "") -> dict:
+    """summary.json, the summary on the terminal, then report.html."""
     summary = summarise(rows, manifest)
     write_summary(out, summary)
-    if not args.no_report:
-        from sitl.campaign.report import write_report
-        write_report(out, rows, summary)
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
         print(render(summary, run_line))
         print(f"results: {out}/flights (Parquet), {out}/summary.json"
-              + ("" if args.no_report else f", {out}/report.html"))
+              + ("" if args.no_report else f", {out}/report.html (being written)"), flush=True)
+    if not args.no_report:
+        from sitl.campaign.report import write_report
+        try:
+            write_report(out, rows, summary, manifest.get("cwd"))
+        except SkyloopError as exc:              # matplotlib missing: the summary stands
+            print(f"skyloop campaign: warning: no HTML report: {exc}", file=sys.stderr)
     return summary
 
 

@@ -50,7 +50,7 @@ def default_out(spec: CampaignSpec) -> Path:
 def manifest(spec: CampaignSpec, flight_list) -> dict:
     return {"name": spec.name, "spec": str(spec.path.resolve()), "fingerprint": fingerprint(flight_list),
             "flights": len(flight_list), "seed": spec.seed, "min_pass_rate": spec.min_pass_rate,
-            "criteria": {c.name: c.text for c in spec.criteria}}
+            "criteria": {c.name: c.text for c in spec.criteria}, "cwd": os.getcwd()}
 
 
 class _Sink:
