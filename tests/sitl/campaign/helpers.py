@@ -1,12 +1,20 @@
-"""Small campaign specs for the campaign tests (a few flights each)."""
+"""Small campaign specs for the campaign tests (a few short flights each)."""
 from pathlib import Path
 
-from tests.paths import MISSIONS
+# a short hop: take off to 3 m, 10 m north, land there (~18 s armed; the square takes 42)
+HOP = """QGC WPL 110
+0\t1\t0\t16\t0\t0\t0\t0\t-35.363261\t149.165230\t584.0\t1
+1\t0\t3\t22\t0\t0\t0\t0\t0\t0\t3.0\t1
+2\t0\t3\t16\t0\t0\t0\t0\t-35.36317117\t149.165230\t3.0\t1
+3\t0\t3\t21\t0\t0\t0\t0\t-35.36317117\t149.165230\t0.0\t1
+"""
 
 
 def small_spec(tmp_path: Path, seeds: int = 2, winds=(0, 8), extra: str = "", criteria: str = "",
                name: str = "small", wall_timeout_s: float = 120.0) -> Path:
-    """quad-x on the square mission, ``len(winds) x seeds`` flights."""
+    """quad-x on a short hop, ``len(winds) x seeds`` flights."""
+    mission = tmp_path / "hop.waypoints"
+    mission.write_text(HOP)
     path = tmp_path / f"{name}.toml"
     path.write_text(f"""\
 [campaign]
@@ -14,7 +22,7 @@ name = "{name}"
 seed = 3
 seeds = {seeds}
 vehicles = ["quad-x"]
-missions = ["{MISSIONS}/square.waypoints"]
+missions = ["hop.waypoints"]
 wall_timeout_s = {wall_timeout_s}
 
 [conditions]

@@ -119,21 +119,29 @@ def _wait_for_parts(out, n: int, proc, timeout_s: float = 120.0) -> None:
         time.sleep(0.1)
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL])
-def test_an_interrupted_campaign_resumes_with_no_flight_lost_or_repeated(tmp_path, sig):
-    spec = small_spec(tmp_path, seeds=3, winds=(0,))
+def _kept(out) -> int:
+    return pq.read_table(out / "flights").num_rows
+
+
+def test_an_interrupted_campaign_resumes_with_no_flight_lost_or_repeated(tmp_path):
+    spec = small_spec(tmp_path, seeds=4, winds=(0,))             # 4 one-flight tasks on 1 worker
     out = tmp_path / "out"
     proc = _start(spec, out)
     _wait_for_parts(out, 1, proc)
-    proc.send_signal(sig)
+    proc.send_signal(signal.SIGINT)                              # Ctrl-C
     _, err = proc.communicate(timeout=60)
-    kept = pq.read_table(out / "flights").num_rows
-    assert 0 < kept < 3
-    if sig == signal.SIGINT:
-        assert proc.returncode == 130 and "interrupted" in err and "--resume" in err
+    assert proc.returncode == 130 and "interrupted" in err and "--resume" in err
+    first = _kept(out)
+    assert 0 < first < 4
+    proc = _start(spec, out, "--resume")
+    _wait_for_parts(out, first + 1, proc)
+    proc.kill()                                                  # SIGKILL of the driver
+    proc.communicate(timeout=60)          # returns only once its workers are gone too
+    second = _kept(out)
+    assert first < second < 4
     again = run_cli("campaign", str(spec), "--out", str(out), "--resume", "--no-report", "--json")
     assert again.returncode == 0, again.stderr
     summary = json.loads(again.stdout)
-    assert summary["complete"] and summary["overall"]["flights"] == 3
+    assert summary["complete"] and summary["overall"]["flights"] == 4
     ids = pq.read_table(out / "flights").column("flight_id").to_pylist()
-    assert len(ids) == len(set(ids)) == 3
+    assert len(ids) == len(set(ids)) == 4

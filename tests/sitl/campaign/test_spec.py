@@ -143,3 +143,13 @@ def test_no_flight_flies_for_a_bad_spec(tmp_path):
 ])
 def test_criteria_evaluate_safely(text, row, expected):
     assert compile_criterion("c", text, set(COLUMNS)).holds(row) is expected
+
+
+@pytest.mark.parametrize("name", ["example.toml", "failures.toml"])
+def test_the_shipped_campaigns_are_valid(name):
+    from tests.paths import ROOT
+    spec = load_spec(ROOT / "campaigns" / name)
+    fl = flights(spec)
+    assert all(Path(f.mission_path).is_file() for f in fl)
+    if name == "example.toml":
+        assert len(fl) >= 200 and len(spec.vehicles) == 3 and len(spec.missions) == 2

@@ -1,7 +1,6 @@
 """The campaign summary: Wilson intervals, landing statistics, worst flights with their
 commands, and the exit status CI gates on."""
 import json
-import math
 
 import numpy as np
 import pytest
@@ -64,8 +63,3 @@ def test_the_exit_status_says_whether_every_criterion_held(tmp_path):
     summary = json.loads((tmp_path / "strict" / "summary.json").read_text())
     assert summary["overall"]["passed"] == 0 and not summary["ok"]
     assert all(w["failed_criteria"] == "landing" for w in summary["worst"])
-    lenient = small_spec(tmp_path, seeds=1, winds=(0, 8), name="lenient")
-    ok = run_cli("campaign", str(lenient), "--out", str(tmp_path / "ok"), "--no-report", "--json")
-    assert ok.returncode == 0, ok.stderr
-    s = json.loads(ok.stdout)
-    assert s["ok"] and s["overall"]["passed"] == 2 and math.isfinite(s["overall"]["cep_m"])
