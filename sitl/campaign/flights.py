@@ -39,7 +39,7 @@ METRIC_COLUMNS = {
     "est_vertical_max_m": "float64", "est_velocity_max_m_s": "float64",
     "events": "int64", "failsafes": "string", "notes": "string",
 }
-RUN_COLUMNS = {"wall_s": "float64", "worker": "string", "log": "string", "command": "string"}
+RUN_COLUMNS = {"wall_s": "float64", "cpu_s": "float64", "worker": "string", "log": "string", "command": "string"}
 COLUMNS = {**CONDITION_COLUMNS, **METRIC_COLUMNS, **RUN_COLUMNS}
 ESTIMATOR_KEYS = ("attitude_rms_deg", "attitude_max_deg", "horizontal_rms_m", "horizontal_max_m",
                   "vertical_max_m", "velocity_max_m_s")
@@ -136,7 +136,7 @@ def error_row(flight: Flight, options: FlightOptions, status: str, reason: str, 
 def run_flight(flight: Flight, options: FlightOptions) -> dict:
     """Fly one flight; its result row (never raises for a flight that fails or breaks)."""
     row = _blank_row(flight, options)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     try:
         report = _fly(flight, options.wall_timeout_s, recorder_path=_log_path(flight, options, "all"))
         row.update(report_columns(report), status="flown")
@@ -145,7 +145,7 @@ def run_flight(flight: Flight, options: FlightOptions) -> dict:
     except Exception as exc:                  # a broken flight is a result, not the campaign's end
         log.warning("flight %s failed: %s", flight.flight_id, exc)
         row.update(status="error", error="".join(traceback.format_exception_only(type(exc), exc)).strip())
-    row["wall_s"] = time.perf_counter() - t0
+    row["wall_s"], row["cpu_s"] = time.perf_counter() - t0, time.process_time() - c0
     judge(row, options.criteria)
     if options.keep_logs == "all" and row["status"] == "flown":
         row["log"] = _log_path(flight, options, "all")

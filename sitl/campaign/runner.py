@@ -34,6 +34,15 @@ class Outcome:
     wall_s: float
     interrupted: bool
     workers: int
+    flight_wall_s: float = 0.0    # the flights' own wall time (sum over this run's flights)
+
+    @property
+    def overhead(self) -> float | None:
+        """Worker time beyond the flights' own (start-up, dispatch, writing, warm-up, logs
+        of failed flights), as a fraction of the flights' own."""
+        if not self.flight_wall_s:
+            return None
+        return (self.workers * self.wall_s - self.flight_wall_s) / self.flight_wall_s
 
 
 def default_workers() -> int:
@@ -59,10 +68,12 @@ class _Sink:
     def __init__(self, out: Path, bar) -> None:
         self.out, self.bar = out, bar
         self.flown = self.failed = 0
+        self.flight_wall_s = 0.0
 
     def row(self, row: dict) -> None:
         self.flown += 1
         self.failed += not row["passed"]
+        self.flight_wall_s += row["wall_s"] or 0.0
         if self.bar is not None:
             self.bar.update(1)
             self.bar.set_postfix(failed=self.failed, refresh=False)
@@ -112,10 +123,12 @@ def execute(spec: CampaignSpec | str | Path, out: str | Path | None = None, work
     interrupted = False
     bar = None
     sink = _Sink(out, None)
+    n_tasks = 0
     if todo:
         warm_kernels(todo[0])
         stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y%m%dT%H%M%S%f")
         tasks = batches(todo, workers, stamp)
+        n_tasks = len(tasks)
         if progress:
             bar = _progress_bar(len(flight_list), len(done))
         sink = _Sink(out, bar)
@@ -127,7 +140,7 @@ def execute(spec: CampaignSpec | str | Path, out: str | Path | None = None, work
             if bar is not None:
                 bar.close()
     return Outcome(spec, out, read_flights(out), sink.flown, time.perf_counter() - t0, interrupted,
-                   getattr(sched, "workers", workers))
+                   min(getattr(sched, "workers", workers), max(1, n_tasks)), sink.flight_wall_s)
 
 
 def _progress_bar(total: int, initial: int):

@@ -39,5 +39,5 @@ completed = 'exit == "completed"'
 def metrics(rows: list[dict]) -> dict:
     """Per flight id, every column that the flight itself decides (not wall time, worker
     or where its log went)."""
-    skip = {"wall_s", "worker", "log", "command", "flight_index"}
+    skip = {"wall_s", "cpu_s", "worker", "log", "command", "flight_index"}
     return {r["flight_id"]: {k: v for k, v in r.items() if k not in skip} for r in rows}
