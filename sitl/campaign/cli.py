@@ -69,7 +69,8 @@ def cmd_campaign(args: argparse.Namespace) -> int:
     rows = outcome.table.to_pylist()
     rate = outcome.flown / outcome.wall_s * 60.0 if outcome.wall_s > 0 and outcome.flown else 0.0
     over = outcome.overhead
-    run_line = (f"{outcome.flown} flown now in {outcome.wall_s:.1f} s on {outcome.workers} workers "
+    run_line = (f"{outcome.flown} flown now in {outcome.wall_s:.1f} s on {outcome.workers} "
+                f"worker{'s' if outcome.workers != 1 else ''} "
                 f"({rate:.1f} flights/min" + ("" if over is None else f", {100 * over:.1f} % beyond the "
                                               f"flights' own time") + ")")
     if outcome.interrupted:

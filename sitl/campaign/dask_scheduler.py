@@ -62,8 +62,10 @@ class DaskScheduler:
                 raise CampaignError(f"no Dask scheduler at {self.address}: {exc}") from None
             self.workers = len(client.scheduler_info().get("workers", {})) or self.workers
             return client, None
+        # dashboard_address=None does not disable the dashboard (dask/distributed#8136): a
+        # random port on loopback, as distributed's own tests do, so 8787 never collides
         cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None, host="127.0.0.1")
+                               dashboard_address=":0", host="127.0.0.1")
         return Client(cluster), cluster
 
     def run(self, tasks: list[Task], options: FlightOptions, sink) -> None:

@@ -15,6 +15,7 @@ from skyloop.errors import SkyloopError
 MAX_SCATTER_CELLS = 48
 PASS, FAIL = "#2b8a3e", "#c92a2a"
 SECTORS = 8
+DODGE = 0.06          # sideways offset between series, a fraction of the axis step
 
 
 def _figure(w: float, h: float):
@@ -120,12 +121,16 @@ def pass_rates(rows: list[dict]) -> bytes:
         series[key][r["wind_speed_m_s"]].append(r)
         if r["wind_speed_m_s"]:
             sectors[key][(math.floor((r["wind_dir_deg"] % 360.0 + width / 2) / width) % SECTORS) * width].append(r)
-    for key, groups in series.items():
+    speeds = sorted({r["wind_speed_m_s"] for r in rows})
+    step = min(np.diff(speeds)) if len(speeds) > 1 else 1.0
+    for i, (key, groups) in enumerate(series.items()):       # dodged sideways so the bars show
         x, p, err = _rates(groups)
-        ax1.errorbar(x, 100 * p, yerr=100 * err, marker="o", ms=3, capsize=2, label=key)
-    for key, groups in sectors.items():
+        dodge = (i - (len(series) - 1) / 2) * DODGE
+        ax1.errorbar(x + dodge * step, 100 * p, yerr=100 * err, marker="o", ms=3, capsize=2, label=key)
+    for i, (key, groups) in enumerate(sectors.items()):
         x, p, err = _rates(groups)
-        ax2.errorbar(x, 100 * p, yerr=100 * err, fmt="o", ms=3, capsize=2, label=key)
+        dodge = (i - (len(sectors) - 1) / 2) * DODGE
+        ax2.errorbar(x + dodge * width, 100 * p, yerr=100 * err, fmt="o", ms=3, capsize=2, label=key)
     ax1.set_xlabel("wind speed (m/s)")
     ax2.set_xlabel(f"wind from (deg, {SECTORS} sectors; windy flights)")
     for ax in (ax1, ax2):

@@ -126,7 +126,8 @@ def render(summary: dict, run_line: str = "") -> str:
     bad = [w for w in summary["worst"] if w["status"] != "flown" or w["failed_criteria"]]
     lines.append(f"worst flights ({len(bad)} failed shown):" if bad else "no flight failed; the worst landings:")
     for w in (bad or summary["worst"][:3]):
-        why = w["error"] or w["failed_criteria"] or "passed"
+        why = w["error"] or (f"failed {w['failed_criteria'].replace(',', ', ')}" if w["failed_criteria"]
+                             else "passed")
         lines.append(f"  {w['flight_id']} {w['exit'] or w['status']}, landing {_m(w['landing_error_m'])}: {why}")
         lines.append(f"      {w['command']}")
     return "\n".join(lines)

@@ -63,3 +63,10 @@ def test_the_exit_status_says_whether_every_criterion_held(tmp_path):
     summary = json.loads((tmp_path / "strict" / "summary.json").read_text())
     assert summary["overall"]["passed"] == 0 and not summary["ok"]
     assert all(w["failed_criteria"] == "landing" for w in summary["worst"])
+    import pyarrow.parquet as pq
+    rows = pq.read_table(tmp_path / "strict" / "flights").to_pylist()
+    for r in rows:                          # failed flights keep their log (--keep-logs failed)
+        info = run_cli("info", r["log"], "--json")
+        assert info.returncode == 0, info.stderr
+        report = json.loads(info.stdout)["result"]["report"]
+        assert report["landing_error_m"] == r["landing_error_m"] and report["exit"] == r["exit"]
