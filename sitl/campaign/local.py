@@ -52,6 +52,7 @@ def _die_with_parent(parent_pid: int) -> None:
 
 def _worker_main(conn, options: FlightOptions, parent_pid: int) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)       # not the driver's clean-stop handler
     _die_with_parent(parent_pid)
     while True:
         try:

@@ -4,9 +4,12 @@ resume, progress and a clean stop on Ctrl-C.  :func:`run` is the Python API
 """
 from __future__ import annotations
 
+import contextlib
 import datetime
 import logging
 import os
+import signal
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -133,7 +136,8 @@ def execute(spec: CampaignSpec | str | Path, out: str | Path | None = None, work
             bar = _progress_bar(len(flight_list), len(done))
         sink = _Sink(out, bar)
         try:
-            sched.run(tasks, options, sink)
+            with _sigterm_as_interrupt():
+                sched.run(tasks, options, sink)
         except KeyboardInterrupt:
             interrupted = True
         finally:
@@ -141,6 +145,23 @@ def execute(spec: CampaignSpec | str | Path, out: str | Path | None = None, work
                 bar.close()
     return Outcome(spec, out, read_flights(out), sink.flown, time.perf_counter() - t0, interrupted,
                    min(getattr(sched, "workers", workers), max(1, n_tasks)), sink.flight_wall_s)
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt():
+    """SIGTERM (kill, a batch system's time limit) stops the campaign as Ctrl-C does:
+    the finished flights of the running tasks are written too."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _progress_bar(total: int, initial: int):

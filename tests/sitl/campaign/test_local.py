@@ -6,6 +6,7 @@ import shlex
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 import pyarrow.parquet as pq
@@ -145,3 +146,24 @@ def test_an_interrupted_campaign_resumes_with_no_flight_lost_or_repeated(tmp_pat
     assert summary["complete"] and summary["overall"]["flights"] == 4
     ids = pq.read_table(out / "flights").column("flight_id").to_pylist()
     assert len(ids) == len(set(ids)) == 4
+
+
+def test_sigterm_stops_a_campaign_as_ctrl_c_does(tmp_path):
+    seen = []
+
+    def late(*_):                                     # a signal after the campaign is harmless
+        seen.append("late")
+    previous = signal.signal(signal.SIGTERM, late)
+    out = tmp_path / "out"
+
+    def kill_after_the_first_flight():
+        while not list((out / "flights").glob("part-*.parquet")):
+            time.sleep(0.05)
+        os.kill(os.getpid(), signal.SIGTERM)
+    try:
+        threading.Thread(target=kill_after_the_first_flight, daemon=True).start()
+        outcome = execute(small_spec(tmp_path, seeds=3, winds=(0,)), out, workers=1)
+        assert outcome.interrupted and 0 < outcome.table.num_rows < 3
+        assert signal.getsignal(signal.SIGTERM) is late and not seen     # the handler is put back
+    finally:
+        signal.signal(signal.SIGTERM, previous)
