@@ -29,8 +29,8 @@ _ST, N_ST = _slots(
     # predictor's present-time attitude, position, velocity; the filter's IMU biases;
     # health figures (test ratios: innovation^2 / (gate^2 variance); flags: MAVLink
     # EKF_STATUS_FLAGS | autopilot.ekf.layout.FLAG_HEALTHY)
-    "Q:4 BG:3 POS:3 VEL:3 BA:3 INIT ALIGN_T GPS_OK TIME TILT_SD GPS_INNOV HGT_INNOV YAW_INNOV "
-    "VEL_TR POS_TR HGT_TR MAG_TR TAS_TR EKF_FLAGS WIND:2 "
+    "Q:4 BG:3 POS:3 VEL:3 BA:3 INIT ALIGN_T GPS_OK TIME TILT_SD VEL_INNOV:3 POS_INNOV:2 "
+    "HGT_INNOV YAW_INNOV MAG_INNOV:3 TAS_INNOV VEL_TR POS_TR HGT_TR MAG_TR TAS_TR EKF_FLAGS WIND:2 "
     # controller
     "RATE_I:3 RATE_DF:3 RATE_EPREV:3 SH_EUL:3 SH_RATE:3 RATE_TGT:3 TORQUE:3 VEL_I:3 "
     "POS_TGT:3 VEL_TGT:3 ACC_TGT:3 THRUST HOVER_THR LIM_RP LIM_YAW LIM_THR_HI LIM_THR_LO "
@@ -38,7 +38,10 @@ _ST, N_ST = _slots(
     "LEAN_MARGIN GYROF:3 RESETS_XY RESETS_Z")
 S_Q, S_BG, S_POS, S_VEL, S_BA = (_ST[k] for k in ("Q", "BG", "POS", "VEL", "BA"))
 S_INIT, S_ALIGN_T, S_GPS_OK, S_TIME = (_ST[k] for k in ("INIT", "ALIGN_T", "GPS_OK", "TIME"))
-S_TILT_SD, S_GPS_INNOV, S_HGT_INNOV, S_YAW_INNOV = (_ST[k] for k in ("TILT_SD", "GPS_INNOV", "HGT_INNOV", "YAW_INNOV"))
+# innovations (measurement - prediction) of the last fusion of each: GPS velocity NED m/s,
+# GPS position NE m, height m (up), heading rad, magnetometer body gauss, airspeed m/s
+S_TILT_SD, S_VEL_INNOV, S_POS_INNOV = _ST["TILT_SD"], _ST["VEL_INNOV"], _ST["POS_INNOV"]
+S_HGT_INNOV, S_YAW_INNOV, S_MAG_INNOV, S_TAS_INNOV = (_ST[k] for k in ("HGT_INNOV", "YAW_INNOV", "MAG_INNOV", "TAS_INNOV"))
 S_VEL_TR, S_POS_TR, S_HGT_TR, S_MAG_TR, S_TAS_TR = (_ST[k] for k in ("VEL_TR", "POS_TR", "HGT_TR", "MAG_TR", "TAS_TR"))
 S_EKF_FLAGS, S_WIND, S_GYROF = _ST["EKF_FLAGS"], _ST["WIND"], _ST["GYROF"]
 # EKF position/height reset counts the position controller has moved its targets for

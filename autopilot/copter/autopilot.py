@@ -312,6 +312,24 @@ class Autopilot:
         return self.nav.flags
 
     @property
+    def ekf_variances(self) -> tuple[float, float, float, float, float]:
+        """(velocity, horizontal position, height, compass, airspeed): the square roots of
+        the filter's innovation test ratios (1 = at the gate), as EKF_STATUS_REPORT
+        carries them; zeros for the truth."""
+        return (0.0, 0.0, 0.0, 0.0, 0.0) if self.g[G_TRUTH] else self.nav.variances()
+
+    @property
+    def ahrs_initialised(self) -> bool:
+        """AP_AHRS::initialised: the filter started and AP_AHRS_NAVEKF_SETTLE_TIME_MS (20 s)
+        has passed since (SYS_STATUS then reports the AHRS enabled)."""
+        return self.attitude_ok if self.g[G_TRUTH] else self.nav.settled
+
+    @property
+    def ahrs_healthy(self) -> bool:
+        """AP_AHRS::healthy: the EKF's healthy() (truth: aligned)."""
+        return self.attitude_ok if self.g[G_TRUTH] else self.nav.healthy
+
+    @property
     def attitude_ok(self) -> bool:
         if self.g[G_TRUTH]:
             return self.st[S_INIT] > 0.0 and self.st[S_ALIGN_T] > 1.0

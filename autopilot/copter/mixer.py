@@ -150,7 +150,7 @@ def _detect_lost_motor_nb(st: np.ndarray, n: int, dt: float) -> None:
 
 @njit(cache=True)
 def mix_nb(st: np.ndarray, g: np.ndarray, mix_all: np.ndarray, thrust: float, roll: float,
-           pitch: float, yaw: float, spool: int, dt: float, thr_mix: float = 1.0) -> None:
+           pitch: float, yaw: float, spool: int, dt: float, thr_mix: float) -> None:
     """Write motor commands (0..1) into st[S_MOTOR:] and the saturation flags.
 
     ``mix_all`` is :func:`mixer_table`: row 0 normal, row k+1 without motor k.

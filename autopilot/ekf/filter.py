@@ -48,7 +48,7 @@ from autopilot.layout import (G_EK3_ABIAS_P_NSE, G_EK3_ACC_BIAS_LIM, G_EK3_ACC_P
                               G_EK3_WIND_PSCALE, G_GPS_DELAY, M_BARO_ALT, M_DECL, M_DT, M_FLAGS,
                               M_GPS_HACC, M_GPS_LAG, M_MAG_LAG, M_GPS_POS, M_GPS_SACC, M_GPS_VACC,
                               M_GPS_VEL, M_IMU, M_MAG, M_TAS, NEW_BARO, NEW_GPS, NEW_MAG,
-                              NEW_TAS, S_ALIGN_T, S_BA, S_BG, S_EKF_FLAGS, S_GPS_INNOV,
+                              NEW_TAS, S_ALIGN_T, S_BA, S_BG, S_EKF_FLAGS, S_VEL_INNOV, S_POS_INNOV, S_MAG_INNOV, S_TAS_INNOV,
                               S_GPS_OK, S_HGT_INNOV, S_HGT_TR, S_INIT, S_MAG_TR, S_POS,
                               S_POS_TR, S_Q, S_TAS_TR, S_TILT_SD, S_TIME, S_VEL, S_VEL_TR,
                               S_WIND, S_YAW_INNOV)
@@ -383,12 +383,17 @@ def write_estimate_nb(w, st) -> None:
     st[S_ALIGN_T] = e.t_now - e.init_t if e.initialised else 0.0
     st[S_GPS_OK] = 1.0 if e.flags & FLAG_POS_HORIZ_ABS else 0.0
     st[S_TILT_SD] = math.sqrt(max(e.tilt_var, 0.0))
-    st[S_GPS_INNOV] = math.sqrt(max(e.pos_tr, e.vel_tr, 0.0))     # 1: at the gate
+    for i in range(3):
+        st[S_VEL_INNOV + i] = e.innov_vel[i]
+        st[S_MAG_INNOV + i] = e.innov_mag[i]
+    st[S_POS_INNOV] = e.innov_pos[0]
+    st[S_POS_INNOV + 1] = e.innov_pos[1]
     st[S_HGT_INNOV] = e.innov_hgt
     st[S_YAW_INNOV] = e.innov_yaw
+    st[S_TAS_INNOV] = e.innov_tas
     st[S_VEL_TR] = e.vel_tr
     st[S_POS_TR] = e.pos_tr
     st[S_HGT_TR] = e.hgt_tr
-    st[S_MAG_TR] = max(e.mag_tr[0], e.mag_tr[1], e.mag_tr[2], 0.0)
+    st[S_MAG_TR] = max(e.mag_tr[0], e.mag_tr[1], e.mag_tr[2], e.yaw_tr, 0.0)   # EKF3's compass ratio
     st[S_TAS_TR] = e.tas_tr
     st[S_EKF_FLAGS] = float(e.flags)

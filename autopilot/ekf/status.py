@@ -20,6 +20,7 @@ from autopilot.ekf.layout import (AID_ABSOLUTE, EV_BAD_INPUT, EV_FILTER_RESET, E
                                   EV_YAW_RESET, FLAG_HEALTHY, MAVLINK_FLAGS_MASK, new_workspace)
 from autopilot.io import GpsReading, Severity
 
+AHRS_SETTLE_S = 20.0         # AP_AHRS_NAVEKF_SETTLE_TIME_MS, counted from the AHRS's first run
 GPS_ALIGN_S = 10.0           # gpsGoodToAlign: this long with no failing check
 GPS_ALIGN_LOST_S = 5.0       # ... and lost after this long without a pass
 HYSTERESIS = 1.3             # thresholds relaxed once the checks have passed
@@ -160,6 +161,12 @@ class NavFilter:
     @property
     def healthy(self) -> bool:
         return bool(int(self.e["flags"]) & FLAG_HEALTHY)
+
+    @property
+    def settled(self) -> bool:
+        """AP_AHRS::initialised for EKF3: AHRS_SETTLE_S after the AHRS first ran (the
+        filter itself starts a second in)."""
+        return float(self.e["t_now"]) >= AHRS_SETTLE_S
 
     @property
     def using_gps(self) -> bool:

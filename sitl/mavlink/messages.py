@@ -64,12 +64,19 @@ def heartbeat(link: VehicleLink) -> bytes:
                                   int(link.ap.mode), system_status(link), 3)
 
 
+def sensors_enabled(link: VehicleLink, present: int) -> int:
+    """GCS_MAVLINK::update_sensor_status_flags: the AHRS counts as enabled once it is
+    initialised (EKF3: 20 s after boot)."""
+    return present if link.ap.ahrs_initialised else present & ~M.MAV_SYS_STATUS_AHRS
+
+
 def sensor_health(link: VehicleLink) -> int:
     ap = link.ap
     healthy = SENSORS_PRESENT
+    if not ap.ahrs_healthy:
+        healthy &= ~M.MAV_SYS_STATUS_AHRS
     if not ap.attitude_ok:
-        healthy &= ~(M.MAV_SYS_STATUS_AHRS | M.MAV_SYS_STATUS_SENSOR_3D_GYRO
-                     | M.MAV_SYS_STATUS_SENSOR_3D_ACCEL)
+        healthy &= ~(M.MAV_SYS_STATUS_SENSOR_3D_GYRO | M.MAV_SYS_STATUS_SENSOR_3D_ACCEL)
     if ap.gps is None or ap.gps.fix_type < 3:
         healthy &= ~M.MAV_SYS_STATUS_SENSOR_GPS
     if ap.failsafe.battery_stage:
@@ -99,11 +106,12 @@ def sys_status(link: VehicleLink) -> bytes:
     ap = link.ap
     present = SENSORS_PRESENT | (M.MAV_SYS_STATUS_GEOFENCE if ap.params["FENCE_ENABLE"] else 0)
     b = ap.battery
-    return link.encoder.sys_status(present, present, sensor_health(link), 150,
+    enabled, health = sensors_enabled(link, present), sensor_health(link)
+    return link.encoder.sys_status(present, enabled, health, 150,
                                    clamp_int(b.voltage_v * 1000, 0, 65535),
                                    clamp_int(b.current_a * 100, -1, 32767),
                                    battery_remaining_pct(link), 0, 0, 0, 0, 0, 0,
-                                   present, present, sensor_health(link))
+                                   present, enabled, health)
 
 
 def attitude(link: VehicleLink) -> bytes:
@@ -341,16 +349,12 @@ def gps_global_origin(link: VehicleLink) -> bytes | None:
 
 
 def ekf_status_report(link: VehicleLink) -> bytes:
+    """EKF3's send_status_report: the filter's flags and the square roots of its
+    innovation test ratios (velocity, horizontal position, height, compass; terrain 0
+    without a rangefinder; airspeed)."""
     ap = link.ap
-    flags = 0
-    if ap.attitude_ok:
-        flags |= M.EKF_ATTITUDE | M.EKF_VELOCITY_VERT | M.EKF_POS_VERT_ABS
-    if ap.position_ok:
-        flags |= (M.EKF_VELOCITY_HORIZ | M.EKF_POS_HORIZ_REL | M.EKF_POS_HORIZ_ABS
-                  | M.EKF_PRED_POS_HORIZ_REL | M.EKF_PRED_POS_HORIZ_ABS)
-    if not ap.attitude_ok:
-        flags |= M.EKF_UNINITIALIZED
-    return link.encoder.ekf_status_report(flags, 0.1, 0.1, 0.1, 0.05, 0.0, 0.0)
+    vel, pos, hgt, mag, tas = ap.ekf_variances
+    return link.encoder.ekf_status_report(ap.ekf_flags, vel, pos, hgt, mag, 0.0, tas)
 
 
 def position_target_local_ned(link: VehicleLink) -> bytes:

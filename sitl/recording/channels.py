@@ -52,9 +52,19 @@ ESTIMATE = Struct("skyloop/Estimate", (
     f64("position_error_ned_m", 3, "estimate - truth in the EKF origin frame, m; NaN before the origin is set"),
     f64("velocity_error_ned_m_s", 3, "estimate - truth, m/s"),
     f64("euler_error_rad", 3, "estimate - truth, wrapped to [-pi, pi), rad"),
-    f64("gps_innovation_m", 1), f64("height_innovation_m", 1), f64("yaw_innovation_rad", 1),
+    f64("innovation_vel_ned_m_s", 3, "last GPS velocity innovation (measured - predicted), NED, m/s"),
+    f64("innovation_pos_ne_m", 2, "last GPS position innovation, north/east, m"),
+    f64("innovation_height_m", 1, "last height (baro) innovation, m up"),
+    f64("innovation_yaw_rad", 1, "last heading innovation, rad (heading fusion)"),
+    f64("innovation_mag_gauss", 3, "last magnetometer innovation, body FRD, gauss (3-axis fusion)"),
+    f64("innovation_airspeed_m_s", 1, "last airspeed innovation, m/s"),
+    f64("test_ratios", 5, "sqrt of the innovation test ratios as EKF_STATUS_REPORT: velocity, "
+                          "horizontal position, height, compass, airspeed (1 = at the gate)"),
+    f64("ekf_flags", 1, "MAVLink EKF_STATUS_FLAGS of the filter, + 65536 while it is healthy"),
+    f64("wind_ne_m_s", 2, "estimated wind velocity, north/east, m/s"),
     f64("gps_ok", 1),
-), "Autopilot state estimate and its error against truth, 100 Hz.")
+), "Autopilot state estimate, the navigation filter's innovations and health, and the "
+   "estimate's error against truth, 100 Hz.")
 SETPOINTS = Struct("skyloop/Setpoints", (
     i64("t_us"),
     f64("position_target_ned_m", 3, "position controller target, NED from the EKF origin, m (position modes)"),
@@ -107,10 +117,13 @@ def _cols(s: Struct, *names: str) -> tuple[int, ...]:
 T_POS, T_VEL, T_Q, T_EUL, T_RATE, T_FSP, T_WIND, T_ALT, T_GND = _cols(
     TRUTH, "position_ned_m", "velocity_ned_m_s", "quaternion", "euler_rad", "rates_frd_rad_s",
     "specific_force_frd_m_s2", "wind_ned_m_s", "altitude_amsl_m", "on_ground")
-E_Q, E_EUL, E_POS, E_VEL, E_BG, E_BA, E_PERR, E_VERR, E_EERR, E_GINN, E_HINN, E_YINN, E_GOK = _cols(
+E_Q, E_EUL, E_POS, E_VEL, E_BG, E_BA, E_PERR, E_VERR, E_EERR, E_GOK = _cols(
     ESTIMATE, "quaternion", "euler_rad", "position_ned_m", "velocity_ned_m_s", "gyro_bias_rad_s",
-    "accel_bias_m_s2", "position_error_ned_m", "velocity_error_ned_m_s", "euler_error_rad",
-    "gps_innovation_m", "height_innovation_m", "yaw_innovation_rad", "gps_ok")
+    "accel_bias_m_s2", "position_error_ned_m", "velocity_error_ned_m_s", "euler_error_rad", "gps_ok")
+E_IVEL, E_IPOS, E_IHGT, E_IYAW, E_IMAG, E_ITAS, E_TR, E_FLAGS, E_WIND = _cols(
+    ESTIMATE, "innovation_vel_ned_m_s", "innovation_pos_ne_m", "innovation_height_m",
+    "innovation_yaw_rad", "innovation_mag_gauss", "innovation_airspeed_m_s", "test_ratios",
+    "ekf_flags", "wind_ne_m_s")
 P_POS, P_VEL, P_ACC, P_ATTIN, P_ATT, P_RATE, P_TRQ, P_THR, P_HOV, P_HM, P_VM, P_YM, P_SPOOL = _cols(
     SETPOINTS, "position_target_ned_m", "velocity_target_ned_m_s", "accel_target_ned_m_s2",
     "attitude_input_rad", "attitude_target_rad", "rate_target_frd_rad_s", "torque_demand",
@@ -182,9 +195,21 @@ def encode_state_nb(t, x, aux, env, u, st, sp, ms, origin, origin_t, home_alt,
             es[i, E_BA + k] = s[A.S_BA + k]
             es[i, E_VERR + k] = s[A.S_VEL + k] - tr[i, T_VEL + k]
             es[i, E_PERR + k] = s[A.S_POS + k] - (r[k] - origin[k]) if t[i] >= origin_t else math.nan
-        es[i, E_GINN] = s[A.S_GPS_INNOV]
-        es[i, E_HINN] = s[A.S_HGT_INNOV]
-        es[i, E_YINN] = s[A.S_YAW_INNOV]
+        for k in range(3):
+            es[i, E_IVEL + k] = s[A.S_VEL_INNOV + k]
+            es[i, E_IMAG + k] = s[A.S_MAG_INNOV + k]
+        for k in range(2):
+            es[i, E_IPOS + k] = s[A.S_POS_INNOV + k]
+            es[i, E_WIND + k] = s[A.S_WIND + k]
+        es[i, E_IHGT] = s[A.S_HGT_INNOV]
+        es[i, E_IYAW] = s[A.S_YAW_INNOV]
+        es[i, E_ITAS] = s[A.S_TAS_INNOV]
+        es[i, E_TR] = math.sqrt(max(s[A.S_VEL_TR], 0.0))
+        es[i, E_TR + 1] = math.sqrt(max(s[A.S_POS_TR], 0.0))
+        es[i, E_TR + 2] = math.sqrt(max(s[A.S_HGT_TR], 0.0))
+        es[i, E_TR + 3] = math.sqrt(max(s[A.S_MAG_TR], 0.0))
+        es[i, E_TR + 4] = math.sqrt(max(s[A.S_TAS_TR], 0.0))
+        es[i, E_FLAGS] = s[A.S_EKF_FLAGS]
         es[i, E_GOK] = 1.0 if s[A.S_GPS_OK] > 0.0 else 0.0
         q = sp[i]
         for k in range(3):

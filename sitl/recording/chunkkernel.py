@@ -62,11 +62,11 @@ def build_chunk_nb(payload: np.ndarray, t_ns: np.ndarray, counts: np.ndarray, si
         i = order[k]
         rec_pos[i] = pos
         records[pos] = OP_MESSAGE
-        _put(records, pos + 1, MESSAGE_RECORD_OVERHEAD - 9 + length[i], 8)
-        _put(records, pos + 9, channels[batch[i]], 2)
-        _put(records, pos + 11, seq[i], 4)
-        _put(records, pos + 15, t_ns[i], 8)
-        _put(records, pos + 23, t_ns[i], 8)
+        _put(records, pos + 1, MESSAGE_RECORD_OVERHEAD - 9 + length[i], np.int64(8))
+        _put(records, pos + 9, channels[batch[i]], np.int64(2))
+        _put(records, pos + 11, seq[i], np.int64(4))
+        _put(records, pos + 15, t_ns[i], np.int64(8))
+        _put(records, pos + 23, t_ns[i], np.int64(8))
         dst = pos + MESSAGE_RECORD_OVERHEAD
         records[dst:dst + length[i]] = payload[offset[i]:offset[i] + length[i]]
         pos = dst + length[i]
@@ -80,16 +80,16 @@ def build_chunk_nb(payload: np.ndarray, t_ns: np.ndarray, counts: np.ndarray, si
     for b in range(nb):
         index_offset[b] = ipos
         index[ipos] = OP_MESSAGE_INDEX
-        _put(index, ipos + 1, 2 + 4 + 16 * counts[b], 8)
-        _put(index, ipos + 9, channels[b], 2)
-        _put(index, ipos + 11, 16 * counts[b], 4)
+        _put(index, ipos + 1, 2 + 4 + 16 * counts[b], np.int64(8))
+        _put(index, ipos + 9, channels[b], np.int64(2))
+        _put(index, ipos + 11, 16 * counts[b], np.int64(4))
         fill[b] = ipos + INDEX_HEADER
         ipos += INDEX_HEADER + 16 * counts[b]
     for k in range(n):
         i = order[k]
         b = batch[i]
-        _put(index, fill[b], t_ns[i], 8)
-        _put(index, fill[b] + 8, rec_pos[i], 8)
+        _put(index, fill[b], t_ns[i], np.int64(8))
+        _put(index, fill[b] + 8, rec_pos[i], np.int64(8))
         fill[b] += 16
     return written
 
@@ -117,15 +117,15 @@ def scan_chunk_nb(records: np.ndarray, opcode: np.ndarray, channel: np.ndarray, 
         if pos + 9 > size:
             return -1
         op = records[pos]
-        body = _get(records, pos + 1, 8)
+        body = _get(records, pos + 1, np.int64(8))
         if body < 0 or pos + 9 + body > size:
             return -1
         opcode[n] = op
         if op == OP_MESSAGE:
             if body < MESSAGE_RECORD_OVERHEAD - 9:
                 return -1
-            channel[n] = _get(records, pos + 9, 2)
-            log_time[n] = _get(records, pos + 15, 8)
+            channel[n] = _get(records, pos + 9, np.int64(2))
+            log_time[n] = _get(records, pos + 15, np.int64(8))
             start[n] = pos + MESSAGE_RECORD_OVERHEAD
             length[n] = body - (MESSAGE_RECORD_OVERHEAD - 9)
         else:

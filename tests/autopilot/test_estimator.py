@@ -5,7 +5,7 @@ import pytest
 
 from autopilot import Mode
 from autopilot.ekf.aiding import POS_RETRY_NO_VEL_S
-from autopilot.layout import S_GPS_INNOV, S_GPS_OK, S_POS_TR, S_VEL_TR
+from autopilot.layout import S_GPS_OK, S_POS_TR, S_VEL_TR
 from sitl.simulation import Simulation
 
 from tests.autopilot.helpers import airborne, record
@@ -39,7 +39,7 @@ def test_estimate_tracks_truth_through_a_fast_leg(name):
         att = np.array(ap.euler) - ac.euler
         rows.append(np.concatenate([ap.position_ned - sim.truth_relative_to_autopilot(),
                                     ap.velocity_ned - ac.velocity_ned, np.degrees(_wrap(att)),
-                                    [max(ap.st[S_VEL_TR], ap.st[S_POS_TR]), ap.st[S_GPS_INNOV], ap.position_ok,
+                                    [max(ap.st[S_VEL_TR], ap.st[S_POS_TR]), np.sqrt(max(ap.st[S_VEL_TR], ap.st[S_POS_TR])), ap.position_ok,
                                      np.linalg.norm(ac.velocity_ned)]]))
     r = np.array(rows)
     assert r[:, 12].max() > 9.0                                      # it did fly fast

@@ -121,3 +121,41 @@ def test_mavsdk_health_arm_takeoff_mission_rtl_land():
     with sitl_server(port, speedup=SPEEDUP) as sitl:
         asyncio.run(asyncio.wait_for(fly(port, sitl), 240))
         assert sitl.server.stats["handler_errors"] == 0
+
+
+async def watch_health(port: int, sitl) -> list[tuple[float, bool, bool, dict]]:
+    """(vehicle time s, filter using GPS, home set, health flags) at each health update
+    until everything is ok."""
+    config = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
+    seen = []
+    async with Mavsdk(config) as sdk:
+        await sdk.add_any_connection(f"udpin://0.0.0.0:{port}")
+        system = await sdk.first_autopilot(timeout_s=30.0)
+        assert system is not None, "MAVSDK found no autopilot"
+        telemetry = TelemetryAsync(system)
+        try:
+            async def scan():
+                async for h in telemetry.subscribe_health():
+                    ap = sitl.server.sim.autopilot
+                    seen.append((ap.time_s, ap.nav.using_gps, ap.home is not None, dict(vars(h))))
+                    if all(vars(h).values()):
+                        return
+            await asyncio.wait_for(scan(), 90)
+        finally:
+            telemetry.destroy()
+    return seen
+
+
+def test_mavsdk_health_goes_from_not_ok_to_ok_when_the_filter_aligns():
+    """MAVSDK's health (SYS_STATUS bits, HOME_POSITION) is not ok while the filter
+    aligns -- not armable before EKF3 uses the GPS (~30 s), no home before its origin is
+    set -- and all ok within seconds of alignment."""
+    port = free_udp_port()
+    with sitl_server(port, speedup=SPEEDUP) as sitl:
+        seen = asyncio.run(watch_health(port, sitl))
+    assert not all(seen[0][3].values())
+    assert all(using for _, using, _, h in seen if h["is_armable"])      # never armable early
+    assert all(home for _, _, home, h in seen if h["is_home_position_ok"])
+    t_ok = seen[-1][0]
+    t_gps = next(t for t, using, _, _ in seen if using)
+    assert 20.0 < t_gps <= t_ok < t_gps + 5.0

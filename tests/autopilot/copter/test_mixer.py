@@ -39,7 +39,7 @@ class Mixer:
 
     def mix(self, thrust: float, roll: float = 0.0, pitch: float = 0.0, yaw: float = 0.0,
             spool: int = FLY) -> np.ndarray:
-        mix_nb(self.st, self.g, self.table, thrust, roll, pitch, yaw, spool, DT)
+        mix_nb(self.st, self.g, self.table, thrust, roll, pitch, yaw, spool, DT, 1.0)
         return self.commands
 
     @property
