@@ -33,6 +33,7 @@ from autopilot.mission import (NAV_LAND, NAV_RETURN_TO_LAUNCH, NAV_TAKEOFF, NAV_
 from sitl import argtypes
 from sitl.missionfile import load_mission, save_mission
 from sitl.simulation import SimConfig, Simulation
+from sitl.warmup import FIRST_RUN_S, compile_kernels, kernels_cold
 from skyloop.errors import MissionError, SkyloopError
 from vehicles import GeoPoint, WindSpec
 from vehicles.geodesy import geodetic_to_ned
@@ -125,6 +126,7 @@ def fly(items: list[MissionItem], config: SimConfig, timeout_s: float = 900.0,
                            f"has motors 1-{sim.model.n_inputs}")
     if recorder is not None:
         _attach_recorder(recorder, sim, items, config, timeout_s, fail_motor, command_line)
+    compile_kernels(sim)                  # a first run: the two biggest kernels in parallel
     ap = sim.autopilot
     notes: list[str] = []
     ap.mission.replace(items)
@@ -271,10 +273,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def _fly_recorded(items, config: SimConfig, args: argparse.Namespace, fail) -> tuple[FlightReport, Path]:
     from sitl.recording import Recorder, finalise_on_signals
+    from skyloop import signals
     path = Path(args.log) if args.log else default_log_path(args.vehicle)
-    with finalise_on_signals(), Recorder.to_file(path, kind="fly", telemetry=True) as rec:
-        report = fly(items, config, args.timeout, fail, recorder=rec, command_line=sys.argv)
-        rec.close({"report": report.to_dict(), "ended": "completed"})
+    with signals.deferred():                 # the file is created whole with its recorder, or not
+        rec = Recorder.to_file(path, kind="fly", telemetry=True)
+    try:
+        with finalise_on_signals(), rec:
+            report = fly(items, config, args.timeout, fail, recorder=rec, command_line=sys.argv)
+            rec.close({"report": report.to_dict(), "ended": "completed"})
+    except (KeyboardInterrupt, SystemExit):
+        kept = "no flight log (nothing flown yet)" if rec.discarded else f"flight log {path} written"
+        print(f"skyloop fly: interrupted; {kept}", file=sys.stderr)
+        raise
     if rec.failed:
         print(f"skyloop fly: warning: the flight log {path} is incomplete (write failed)", file=sys.stderr)
     return report, path
@@ -295,6 +305,9 @@ def cmd_fly(args: argparse.Namespace) -> int:
     config = SimConfig(vehicle=args.vehicle, seed=args.seed,
                        wind=WindSpec(speed, direction, turbulence_w20_m_s=w20), params=params)
     fail = _parse_fail(args.fail_motor) if args.fail_motor else None
+    if kernels_cold():
+        print(f"skyloop fly: compiling the numba kernels (first run, ~{FIRST_RUN_S} s on 2 cores; cached "
+              f"afterwards)...", file=sys.stderr, flush=True)
     log_path = None
     if args.no_log:
         report = fly(items, config, args.timeout, fail)

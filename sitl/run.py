@@ -4,14 +4,17 @@ from __future__ import annotations
 
 import argparse
 import logging
+import signal
 import sys
+import time
 from pathlib import Path
 
 from sitl import argtypes
 from sitl.fly import default_log_path
-from sitl.recording.recorder import finalise_on_signals
 from sitl.server import (API_PORT, GCS_PORT, TCP_PORT, UDP_IN_PORT, ServerConfig, SitlServer,
                          lateness_percentiles, parse_out)
+from sitl.warmup import FIRST_RUN_S, kernels_cold
+from skyloop import signals
 from skyloop.errors import LogError, SkyloopError
 from vehicles import DEFAULT_HOME, GeoPoint, WindSpec
 from vehicles.wind import turbulence_level
@@ -88,18 +91,23 @@ def _recorder(args: argparse.Namespace, server: SitlServer):
         period = LIVE_BATCH_PERIOD_US
         print(f"skyloop: Foxglove live view on ws://127.0.0.1:{sinks[0].port}", file=sys.stderr)
     path = None if args.no_log else (Path(args.log) if args.log else default_log_path(args.vehicle))
-    try:
-        rec = Recorder(sinks, path=path, kind="run", telemetry=False, batch_period_us=period)
-    except LogError as exc:
-        server.close()
-        raise SkyloopError(str(exc)) from None
-    rec.attach(server.sim, command_line=sys.argv, metadata={"run": server.run_metadata()})
-    server.recorder = rec
+    with signals.deferred():                # a file is created and attached, or none is
+        try:
+            rec = Recorder(sinks, path=path, kind="run", telemetry=False, batch_period_us=period)
+        except LogError as exc:
+            raise SkyloopError(str(exc)) from None
+        rec.attach(server.sim, command_line=sys.argv, metadata={"run": server.run_metadata()})
+        server.recorder = rec
     return rec
 
 
 def cmd_run(args: argparse.Namespace) -> int:
     cfg = config_from_args(args)
+    cold = kernels_cold()
+    if cold:
+        print(f"skyloop: compiling the numba kernels (first run, ~{FIRST_RUN_S} s on 2 cores; cached "
+              f"afterwards); the vehicle answers meanwhile (MAV_STATE_BOOT)", file=sys.stderr, flush=True)
+    t0 = time.monotonic()
     try:
         server = SitlServer(cfg, boot_beacon=True)
     except OSError as exc:
@@ -108,23 +116,34 @@ def cmd_run(args: argparse.Namespace) -> int:
     speed = "lockstep (max)" if not cfg.speedup else f"{cfg.speedup:g}x"
     print(f"skyloop {server.sim.spec.name}: sysid {server.link.sysid}, {speed}; links {names}",
           file=sys.stderr, flush=True)
-    recorder = _recorder(args, server)
-    ended = "completed"
+    server.on_ready = lambda: print(f"skyloop: ready after {time.monotonic() - t0:.1f} s: position "
+                                    f"estimate, GUIDED accepted", file=sys.stderr, flush=True)
+    recorder = None
+    ended, status = "completed", 0
     try:
-        with finalise_on_signals():             # SIGTERM/SIGHUP -> SystemExit: the log is finalised
-            server.run()
-    except KeyboardInterrupt:
-        ended = "interrupted: SIGINT"
-    except SystemExit as exc:
-        ended = f"interrupted: signal {int(exc.code or 0) - 128}"
+        recorder = _recorder(args, server)
+        server.run()
+    except (KeyboardInterrupt, SystemExit) as exc:
+        ended, status = f"interrupted: {signals.interrupt_name(exc)}", _status(exc)
     finally:
+        server.close()
         if recorder is not None:
-            recorder.close({"ended": ended, "sim_time_us": str(server.sim.time_us)})
-            if recorder.path is not None:
+            recorder.close({"ended": ended, "sim_time_us": str(server.sim.time_us)}, drop_if_empty=True)
+            if recorder.discarded:
+                print("skyloop: no flight log: stopped before the first simulated tick", file=sys.stderr)
+            elif recorder.path is not None:
                 state = "incomplete (write failed)" if recorder.failed else "written"
                 print(f"skyloop: flight log {recorder.path} {state}", file=sys.stderr)
+    line = f"skyloop: {ended}; ran {server.sim.time_s:.1f} s of simulation in {time.monotonic() - t0:.1f} s"
     if cfg.speedup and server.lateness_s:
         late = lateness_percentiles(list(server.lateness_s))
-        print(f"skyloop: ran {server.sim.time_s:.1f} s; lateness p50 {late['p50_ms']:.2f} ms, "
-              f"p99 {late['p99_ms']:.2f} ms", file=sys.stderr)
-    return 0
+        line += f"; lateness p50 {late['p50_ms']:.2f} ms, p99 {late['p99_ms']:.2f} ms"
+    print(line, file=sys.stderr)
+    return status
+
+
+def _status(exc: BaseException) -> int:
+    """The exit status for an interrupt: 130 for SIGINT, 128 + N for the others."""
+    if isinstance(exc, SystemExit) and isinstance(exc.code, int):
+        return exc.code
+    return signals.exit_status(signal.SIGINT)

@@ -11,8 +11,8 @@ handler is guarded, and what fails is logged and dropped.
 """
 from __future__ import annotations
 
+import errno
 import logging
-import threading
 import time
 from collections import deque
 from dataclasses import dataclass, field
@@ -22,6 +22,7 @@ import numpy as np
 
 from autopilot.io import EventKind, Severity
 from sitl.mavlink.codec import mavlink as M
+from sitl.mavlink.boot import BootBeacon
 from sitl.mavlink.commands import CommandService
 from sitl.mavlink.ftp import FtpService
 from sitl.mavlink.inputs import RC_OVERRIDE_TIMEOUT_S, InputService
@@ -34,6 +35,7 @@ from sitl.mavlink.streams import Streams
 from sitl.sim_params import LINK_PARAMS, SIM_PARAMS, apply_sim_param
 from sitl.simulation import SimConfig, Simulation, flyable_spec
 from autopilot.params import ParameterTable
+from skyloop.errors import LinkError
 from vehicles import DEFAULT_HOME, GeoPoint, WindSpec
 
 log = logging.getLogger(__name__)
@@ -89,6 +91,15 @@ def parse_out(text: str) -> tuple[str, int]:
     return parts[1], port
 
 
+def port_message(what: str, exc: OSError, instance: int) -> str:
+    """Why a port could not be opened, and what to do about it."""
+    if exc.errno == errno.EADDRINUSE:
+        return (f"{what} is already in use (another `skyloop run`, or ArduPilot SITL?); start this "
+                f"vehicle as instance {instance + 1} with `-I {instance + 1}` (every port + 10), or "
+                f"choose the port")
+    return f"{what}: {exc.strerror or exc}"
+
+
 class SitlServer:
     """Simulation + links + services.  Use :meth:`run` or drive :meth:`step` yourself."""
 
@@ -104,26 +115,31 @@ class SitlServer:
         self.stats = {"rx": 0, "tx": 0, "dropped": 0, "handler_errors": 0}
         # what a user can get wrong -- the vehicle, a --param -- is refused before any
         # socket is opened (so the error never depends on the ports being free)
-        flyable_spec(sim_config.vehicle if sim_config is not None else cfg.vehicle)
+        spec = flyable_spec(sim_config.vehicle if sim_config is not None else cfg.vehicle)
         table_extra = LINK_PARAMS + SIM_PARAMS
         params = ParameterTable.for_vehicle(cfg.vehicle, extra=table_extra)
         params.set("SYSID_THISMAV", cfg.instance + 1)
         for name, value in cfg.params.items():
             params.set(name, value)
-        self.links = LinkSet(links if links is not None else self._open_links())
-        self._beacon = BootBeacon(self.links, cfg.instance + 1, cfg.vehicle).start() if boot_beacon else None
-        if sim_config is None:
-            sim_config = SimConfig(vehicle=cfg.vehicle, seed=cfg.seed, home=cfg.home, wind=cfg.wind)
-        self.sim = Simulation(sim_config, table=params)
-        self.link = VehicleLink(self.sim, sysid=cfg.instance + 1, speedup=cfg.speedup)
         path = (cfg.param_file or Path.cwd() / f"skyloop-I{cfg.instance}.parm") if cfg.persist_params else None
         if cfg.wipe and path is not None and path.exists():
             path.unlink()
-        self.store = ParamStore(params, path, self.sim.spec.name)
+        self.store = ParamStore(params, path, spec.name)
         for problem in self.store.load():
             log.warning(problem)
         for name, value in cfg.params.items():
             params.set(name, value)
+        self.links = LinkSet(links if links is not None else self._open_links())
+        self._beacon = self._boot_beacon().start() if boot_beacon else None
+        self.on_ready = None                    # on_ready(): once, at the first position estimate
+        try:
+            if sim_config is None:
+                sim_config = SimConfig(vehicle=cfg.vehicle, seed=cfg.seed, home=cfg.home, wind=cfg.wind)
+            self.sim = Simulation(sim_config, table=params)
+        except BaseException:
+            self.close()
+            raise
+        self.link = VehicleLink(self.sim, sysid=cfg.instance + 1, speedup=cfg.speedup)
         params.on_change(self._param_changed)
         for d in SIM_PARAMS:
             if params[d.name] != d.default:
@@ -152,11 +168,16 @@ class SitlServer:
             host, port = parse_out(text)
             links.append(UdpOutLink(host, port))
         udp_in = cfg.port(UDP_IN_PORT) if cfg.udp_in_port is None else cfg.udp_in_port
-        if udp_in and udp_in > 0:
-            links.append(UdpInLink(udp_in))
         tcp = cfg.port(TCP_PORT) if cfg.tcp_port is None else cfg.tcp_port
-        if tcp and tcp > 0:
-            links.append(TcpServerLink(tcp))
+        for make, port, what in ((UdpInLink, udp_in, "UDP port {} (--udp-in)"),
+                                 (TcpServerLink, tcp, "TCP port {} (--tcp)")):
+            if port and port > 0:
+                try:
+                    links.append(make(port))
+                except OSError as exc:
+                    for lk in links:
+                        lk.close()
+                    raise LinkError(port_message(what.format(port), exc, cfg.instance)) from None
         return links
 
     def _param_changed(self, name: str, value: float) -> None:
@@ -199,6 +220,8 @@ class SitlServer:
         ap = self.sim.autopilot
         if ap.home is None and ap.position_ok:   # ArduCopter update_home_from_EKF: home at first fix
             ap.set_home_here()
+            if self.on_ready is not None:
+                self.on_ready()
         self._gcs_presence()
         self._rc_override_timeout()
         self._flush_events()
@@ -275,19 +298,30 @@ class SitlServer:
         if beat:
             self.broadcast(heartbeat(self.link))
 
+    def _boot_beacon(self) -> BootBeacon:
+        from sitl.mavlink.state import MAV_TYPE_BY_NAME
+        from vehicles import load_vehicle
+        mav_type = MAV_TYPE_BY_NAME.get(load_vehicle(self.cfg.vehicle).mav_type, M.MAV_TYPE_GENERIC)
+        return BootBeacon(self.links, self.cfg.instance + 1, mav_type, self.store)
+
     def warm_up(self) -> None:
-        """Run the first ticks -- they compile or load the numba kernels, ~20 s on a fresh
-        install, ~1 s from the cache -- with BOOT heartbeats going out meanwhile (a ground
-        station sees the vehicle at once); then stop the boot beacon."""
-        beacon = self._beacon or BootBeacon(self.links, self.link.sysid, self.cfg.vehicle)
+        """Run the first ticks -- they compile or load the numba kernels (on a first run
+        the two biggest in parallel, see :mod:`sitl.warmup`) -- with the boot beacon
+        answering meanwhile (a ground station sees the vehicle at once); then stop it
+        and hand the parameter lists it was still sending to the loop's service."""
+        from sitl.warmup import compile_kernels
+        beacon = self._beacon or self._boot_beacon()
         beacon.start()
         try:
             if self.sim.time_us == 0:
+                compile_kernels(self.sim)
                 for _ in range(2 * SERVICE_TICKS * 2):  # a split tick, fused ticks, a slow update
                     self.sim.tick()
         finally:
             beacon.stop()
             self._beacon = None
+        if beacon.params is not None:
+            self.params.pending.update(beacon.params.pending)
 
     def run(self) -> None:
         """Run until the duration (simulation time) or a KeyboardInterrupt."""
@@ -331,39 +365,6 @@ class SitlServer:
         cfg = self.cfg
         return {"speedup": repr(float(cfg.speedup)), "instance": str(cfg.instance),
                 "sysid": str(self.link.sysid), "service_ticks": str(SERVICE_TICKS)}
-
-
-class BootBeacon:
-    """HEARTBEAT with MAV_STATE_BOOT once a second, from a thread, on every link: what a
-    booting autopilot shows a ground station.  Its own encoder (sequence numbers), so it
-    shares nothing with the loop but the sockets."""
-
-    def __init__(self, links: LinkSet, sysid: int, vehicle: str) -> None:
-        from sitl.mavlink.codec import Encoder
-        from sitl.mavlink.state import MAV_TYPE_BY_NAME
-        from vehicles import load_vehicle
-        self.links = links
-        self.encoder = Encoder(sysid, 1)
-        self.mav_type = MAV_TYPE_BY_NAME.get(load_vehicle(vehicle).mav_type, M.MAV_TYPE_GENERIC)
-        self._done = threading.Event()
-        self._thread = threading.Thread(target=self._beat, name="skyloop-boot", daemon=True)
-
-    def start(self) -> "BootBeacon":
-        if not self._thread.is_alive() and not self._done.is_set():
-            self._thread.start()
-        return self
-
-    def _beat(self) -> None:
-        while not self._done.is_set():
-            self.links.broadcast(self.encoder.heartbeat(
-                self.mav_type, M.MAV_AUTOPILOT_ARDUPILOTMEGA, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
-                0, M.MAV_STATE_BOOT, 3))
-            self._done.wait(1.0)
-
-    def stop(self) -> None:
-        self._done.set()
-        if self._thread.is_alive():
-            self._thread.join()
 
 
 class _SilentLink(Link):

@@ -10,9 +10,10 @@ import contextlib
 import importlib
 import logging
 import os
+import signal
 import sys
 
-from skyloop import __version__
+from skyloop import __version__, signals
 from skyloop.errors import SkyloopError
 
 # subcommand -> (handler "module:function", adder "module:function" or None, help)
@@ -72,6 +73,14 @@ def build_parser(only: str | None = "*") -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    signals.install()               # first: Ctrl-C during the imports below is an exit 130 too
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        return signals.exit_status(signal.SIGINT)
+
+
+def _main(argv: list[str] | None) -> int:
     words = sys.argv[1:] if argv is None else argv
     parser = build_parser(next((w for w in words if w in COMMANDS), None))
     args = parser.parse_args(argv)
@@ -86,13 +95,10 @@ def main(argv: list[str] | None = None) -> int:
     except SkyloopError as exc:
         print(f"skyloop {args.command}: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        return 130
     except BrokenPipeError:                 # `skyloop info x.mcap | head`: the reader left
         with contextlib.suppress(OSError):
             sys.stdout = open(os.devnull, "w")
         return 0
-
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -33,3 +33,7 @@ class TrimError(SkyloopError, RuntimeError):
 
 class LogError(SkyloopError, ValueError):
     """A flight log is not readable (not MCAP, empty, truncated beyond repair)."""
+
+
+class LinkError(SkyloopError, OSError):
+    """A MAVLink port cannot be opened (taken by another program, not allowed)."""

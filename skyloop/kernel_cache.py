@@ -56,3 +56,14 @@ def refresh(root: Path = ROOT) -> bool:
     except OSError as exc:          # read-only install: numba recompiles into its own dir
         log.debug("kernel cache not refreshed: %s", exc)
         return False
+
+
+def on_disk(kernel) -> bool:
+    """Whether numba's on-disk cache holds compiled code of ``kernel`` (a ``cache=True``
+    dispatcher) -- so a first call loads it instead of compiling.  Reads numba's cache
+    index path (not a public attribute); if that is not there, says False (the caller
+    then treats the kernel as one to compile, which is never wrong, only slower)."""
+    try:
+        return Path(kernel._cache._cache_file._index_path).is_file()
+    except (AttributeError, TypeError, OSError):
+        return False

@@ -200,7 +200,8 @@ def multirotor_step_nb(x: np.ndarray, u: np.ndarray, env: np.ndarray, p: np.ndar
     k1, k2, k3, k4, xs = work[0], work[1], work[2], work[3], work[4]
     x0 = work[5]
     for _ in range(n_steps):
-        x0[:] = x
+        for i in range(x.shape[0]):      # a loop, not x0[:] = x: the slice's shape check
+            x0[i] = x[i]                 # costs ~3 s of compiling on a first run
         vn0, ve0, vd0 = velocity_ned_nb(x)
         wind_update_nb(wind, noise, aux[AUX_TIME_S], dt, p[P_GROUND_D] - x[X_PD],
                        vn0, ve0, vd0, env)

@@ -21,6 +21,40 @@ def _put(buf: np.ndarray, pos: int, value: int, nbytes: int) -> None:
 
 
 @njit(cache=True)
+def stable_order_nb(keys: np.ndarray) -> np.ndarray:
+    """Indices that sort ``keys`` stably (equal keys keep their order): a bottom-up merge
+    sort -- what ``np.argsort(kind="mergesort")`` gives, for a tenth of its compile time."""
+    n = len(keys)
+    order = np.arange(n)
+    spare = np.empty(n, dtype=np.int64)
+    width = 1
+    while width < n:
+        for lo in range(0, n, 2 * width):
+            mid = min(lo + width, n)
+            hi = min(lo + 2 * width, n)
+            i, j, k = lo, mid, lo
+            while i < mid and j < hi:
+                if keys[order[j]] < keys[order[i]]:
+                    spare[k] = order[j]
+                    j += 1
+                else:
+                    spare[k] = order[i]
+                    i += 1
+                k += 1
+            while i < mid:
+                spare[k] = order[i]
+                i += 1
+                k += 1
+            while j < hi:
+                spare[k] = order[j]
+                j += 1
+                k += 1
+        order, spare = spare, order
+        width *= 2
+    return order
+
+
+@njit(cache=True)
 def build_chunk_nb(payload: np.ndarray, t_ns: np.ndarray, counts: np.ndarray, sizes: np.ndarray,
                    channels: np.ndarray, seq0: np.ndarray, var_lengths: np.ndarray,
                    records: np.ndarray, index: np.ndarray, index_offset: np.ndarray) -> int:
@@ -55,7 +89,7 @@ def build_chunk_nb(payload: np.ndarray, t_ns: np.ndarray, counts: np.ndarray, si
             seq[i] = (seq0[b] + k) & 0xFFFFFFFF
             pos += size
             i += 1
-    order = np.argsort(t_ns, kind="mergesort")
+    order = stable_order_nb(t_ns)
     rec_pos = np.empty(n, dtype=np.int64)
     pos = 0
     for k in range(n):
@@ -68,7 +102,9 @@ def build_chunk_nb(payload: np.ndarray, t_ns: np.ndarray, counts: np.ndarray, si
         _put(records, pos + 15, t_ns[i], 8)
         _put(records, pos + 23, t_ns[i], 8)
         dst = pos + MESSAGE_RECORD_OVERHEAD
-        records[dst:dst + length[i]] = payload[offset[i]:offset[i] + length[i]]
+        src = offset[i]                   # a loop, not a slice copy: its shape check and
+        for j in range(length[i]):        # error message cost ~5 s of compiling on a first run
+            records[dst + j] = payload[src + j]
         pos = dst + length[i]
     written = pos
     # message indexes: entries in log-time order per channel

@@ -6,8 +6,11 @@ Encoding and writing a batch costs about as much as the sampling itself; in a wr
 process it runs on another core while the loop goes on (ArduPilot's logger has an IO
 thread for the same reason; a thread would not help here: the work holds the GIL).
 
-The writer process ignores SIGINT/SIGTERM/SIGHUP (the loop decides when recording
-ends) and finalises the file when the loop closes the pipeline -- or when the pipe
+The writer process ignores SIGINT/SIGTERM/SIGQUIT/SIGHUP (the loop decides when
+recording ends; it is forked with them held, so not even a Ctrl-C in the same instant
+reaches it), compiles or loads its own kernels (on a first run that takes seconds, on
+another core while the loop compiles its own), and finalises the file when the loop
+closes the pipeline -- or when the pipe
 breaks because the loop died (even from SIGKILL): then everything handed over so far
 is in a complete, indexed file.  Only a kill of both processes (or power loss) leaves a
 truncated file, readable up to its last complete chunk.
@@ -29,6 +32,7 @@ import numpy as np
 from autopilot.layout import N_MS, N_SP, N_ST
 from sitl.recording.channels import STATE_PERIOD_US, RawBatch
 from sitl.recording.encoder import BatchData, Encoder, EncoderConfig, warm_up_kernels
+from skyloop import signals
 from vehicles.layout import N_AUX, N_ENV, N_RIGID
 
 log = logging.getLogger(__name__)
@@ -36,6 +40,7 @@ CLOSE_TIMEOUT_S = 60.0
 PIPE_BYTES = 1 << 20              # Linux's default pipe-max-size: ~10 batches
 MAX_IN_FLIGHT = 1                 # batches handed over but not yet written
 ACK_TIMEOUT_S = 30.0
+FIRST_ACK_TIMEOUT_S = 300.0       # the first batch waits for the writer to compile its kernels
 WAIT_POLL_S = 0.0002
 
 
@@ -68,6 +73,10 @@ class LocalPipeline:
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
         for sink in self.sinks:
             sink.add_metadata(name, data)
+
+    def discard(self) -> None:
+        """End the sinks (the caller removes a file)."""
+        self.close()
 
     def close(self) -> PipelineResult:
         for sink in self.sinks:
@@ -102,10 +111,11 @@ def _writer_main(conn, result_conn, sink, ring: SharedRing, loop_ends: tuple) ->
     """Body of the writer process: serve the pipe until close or until it breaks."""
     for end in loop_ends:               # the loop's ends: else the pipe never reports EOF
         end.close()
-    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+    for sig in signals.ENDING:
         signal.signal(sig, signal.SIG_IGN)
     _yield_to_the_loop()
     try:
+        warm_up_kernels()
         _serve(conn, result_conn, sink, ring)
     except Exception as exc:            # report in one line and end; the loop goes on
         log.error("flight log %s: the writer process failed (%s: %s); the file is readable up to "
@@ -204,7 +214,6 @@ class ProcessPipeline:
         self._proc = None
 
     def _fork(self, config: EncoderConfig) -> None:
-        warm_up_kernels()
         rows = config.batch_period_us // STATE_PERIOD_US + 2
         widths = {"x": N_RIGID + config.n_extra_states, "aux": N_AUX, "env": N_ENV, "u": config.n_inputs,
                   "st": N_ST, "sp": N_SP, "ms": N_MS}
@@ -213,15 +222,17 @@ class ProcessPipeline:
         data_in, self._conn = ctx.Pipe(duplex=False)           # batches: loop -> writer
         self._result, result_out = ctx.Pipe(duplex=False)      # acks, result: writer -> loop
         _enlarge(self._conn)
-        self._proc = ctx.Process(target=_writer_main, daemon=False, name="skyloop-flight-log",
-                                 args=(data_in, result_out, self._sink, self._ring, (self._conn, self._result)))
-        self._proc.start()
-        data_in.close()
-        result_out.close()
-        self._sink.detach()              # the child owns the file now
-        # a program that ends without closing the recorder: let the writer see the end of
-        # the pipe (and finalise) before multiprocessing joins it at exit
-        atexit.register(self._abandon)
+        proc = ctx.Process(target=_writer_main, daemon=False, name="skyloop-flight-log",
+                           args=(data_in, result_out, self._sink, self._ring, (self._conn, self._result)))
+        with signals.deferred():        # forked whole or not at all; the child starts with them held
+            proc.start()
+            self._proc = proc
+            data_in.close()
+            result_out.close()
+            self._sink.detach()              # the child owns the file now
+            # a program that ends without closing the recorder: let the writer see the end of
+            # the pipe (and finalise) before multiprocessing joins it at exit
+            atexit.register(self._abandon)
 
     def _abandon(self) -> None:
         self._alive = False
@@ -244,9 +255,12 @@ class ProcessPipeline:
     def submit(self, bd: BatchData) -> None:
         """Hand a batch over; waits first if the previous one is not written yet (at most
         MAX_IN_FLIGHT unwritten batches, so a kill of both processes loses < 1 s)."""
-        if self._sent - self._ring.done >= MAX_IN_FLIGHT and not self._wait_written(ACK_TIMEOUT_S):
+        if self._proc is None or not self._alive:
+            return
+        timeout = ACK_TIMEOUT_S if self._ring.done else FIRST_ACK_TIMEOUT_S
+        if self._sent - self._ring.done >= MAX_IN_FLIGHT and not self._wait_written(timeout):
             log.error("flight log %s: the writer process has not written a batch for %.0f s; "
-                      "recording stopped, the flight goes on", self.path, ACK_TIMEOUT_S)
+                      "recording stopped, the flight goes on", self.path, timeout)
             self._alive = False
         slot = self._sent % self._ring.slots
         raw = bd.raw
@@ -279,6 +293,18 @@ class ProcessPipeline:
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
         self._send(("metadata", name, data))
+
+    def discard(self) -> None:
+        """End the writer without finishing the file (the caller removes it)."""
+        if self._proc is None:
+            self._sink.close()
+            return
+        atexit.unregister(self._abandon)
+        self._alive = False
+        self._proc.kill()
+        self._proc.join()
+        self._conn.close()
+        self._result.close()
 
     def close(self) -> PipelineResult:
         if self._proc is None:                       # never started: nothing recorded

@@ -25,7 +25,6 @@ from __future__ import annotations
 import atexit
 import contextlib
 import logging
-import signal
 import time
 from collections import defaultdict
 from pathlib import Path
@@ -38,6 +37,7 @@ from sitl.recording.pipeline import LocalPipeline, PipelineResult, ProcessPipeli
 from sitl.recording.sampler import Sampler
 from sitl.recording.sinks import ChannelSpec, McapSink, Sink
 from sitl.recording.telemetry import TEXT_KINDS
+from skyloop import signals
 from vehicles.layout import N_RIGID
 
 log = logging.getLogger(__name__)
@@ -97,6 +97,8 @@ class Recorder:
         self._next_flush_us = batch_period_us
         self._mission_items = None
         self._closed = False
+        self._t0_us = 0
+        self.discarded = False            # closed with nothing simulated: no file left
 
     @classmethod
     def to_file(cls, path, **kw) -> "Recorder":
@@ -127,6 +129,7 @@ class Recorder:
         sim.autopilot.on_event(self._on_event)
         sim.autopilot.params.on_change(self._on_param)
         self._next_flush_us = t0 + self.batch_period_us
+        self._t0_us = t0
         atexit.register(self._close_at_exit)        # a program that forgets close() loses nothing
 
     def _close_at_exit(self) -> None:
@@ -220,18 +223,25 @@ class Recorder:
             self._add("/mission", t, FJ.dumps({"t_us": t, "items": items_to_list(items)}))
 
     # ------------------------------------------------------------------ end
-    def close(self, result: dict | None = None) -> PipelineResult:
-        """Flush what is left, add ``result`` as metadata, finalise every pipeline."""
+    def close(self, result: dict | None = None, *, drop_if_empty: bool = False) -> PipelineResult:
+        """Flush what is left, add ``result`` as metadata, finalise every pipeline.
+        ``drop_if_empty``: if no tick ran since :meth:`attach` (a Ctrl-C while the
+        kernels compile), remove the recording instead -- nothing was flown.  A signal
+        arriving while this runs takes effect after it: the file is always finished."""
         if self._closed:
             return self.result
-        self.flush()
-        self._closed = True
-        atexit.unregister(self._close_at_exit)
-        results = []
-        for p in self.pipelines:
-            if result is not None:
-                p.add_metadata("result", {k: v if isinstance(v, str) else to_json(v) for k, v in result.items()})
-            results.append(p.close())
+        with signals.deferred():
+            if drop_if_empty and (self.sim is None or self.sim.time_us == self._t0_us):
+                return self._discard()
+            self.flush()
+            self._closed = True
+            atexit.unregister(self._close_at_exit)
+            results = []
+            for p in self.pipelines:
+                if result is not None:
+                    p.add_metadata("result", {k: v if isinstance(v, str) else to_json(v)
+                                              for k, v in result.items()})
+                results.append(p.close())
         produced: dict[str, int] = defaultdict(int)
         for r in results:
             for k, v in r.produced.items():
@@ -240,6 +250,16 @@ class Recorder:
         self.result = PipelineResult(bool(failed), "; ".join(r.error for r in failed), dict(produced))
         if self.sim is None and self.path is not None:
             self.path.unlink(missing_ok=True)        # never attached: no flight, no file
+        return self.result
+
+    def _discard(self) -> PipelineResult:
+        self._closed = self.discarded = True
+        atexit.unregister(self._close_at_exit)
+        for p in self.pipelines:
+            p.discard()
+        if self.path is not None:
+            self.path.unlink(missing_ok=True)
+        self.result = PipelineResult()
         return self.result
 
     @property
@@ -256,27 +276,19 @@ class Recorder:
 
     def __exit__(self, exc_type, exc, tb) -> None:
         if exc_type is not None and not self._closed:
-            self.close({"ended": f"interrupted: {exc_type.__name__}"})
+            self.close({"ended": f"interrupted: {signals.interrupt_name(exc)}"}, drop_if_empty=True)
         else:
             self.close()
 
 
 @contextlib.contextmanager
 def finalise_on_signals():
-    """While inside, SIGTERM (and SIGHUP) raise SystemExit like SIGINT raises
-    KeyboardInterrupt, so ``with Recorder(...)`` blocks finalise their file.  Main
-    thread only (signal handlers cannot be installed elsewhere)."""
-    def handler(signum, _frame):
-        raise SystemExit(128 + signum)
-
-    saved = {}
-    for sig in (signal.SIGTERM, signal.SIGHUP):
-        try:
-            saved[sig] = signal.signal(sig, handler)
-        except (ValueError, OSError):          # not the main thread
-            pass
+    """While inside, SIGTERM, SIGQUIT and SIGHUP raise SystemExit (and SIGINT
+    KeyboardInterrupt, even if the process started with it ignored), so ``with
+    Recorder(...)`` blocks finalise their file (:mod:`skyloop.signals`; an ignored
+    SIGHUP -- ``nohup`` -- stays ignored).  Main thread only."""
+    saved = signals.install()
     try:
         yield
     finally:
-        for sig, old in saved.items():
-            signal.signal(sig, old)
+        signals.restore(saved)

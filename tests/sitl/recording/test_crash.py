@@ -103,7 +103,7 @@ def test_sigterm_finalises_the_file(tmp_path):
     assert "Traceback" not in err
     log = FlightLog(path)
     assert not log.truncated
-    assert log.metadata["result"]["ended"] == "interrupted: SystemExit"
+    assert log.metadata["result"]["ended"] == "interrupted: SIGTERM"
     assert log.duration_s > 3.0
 
 
