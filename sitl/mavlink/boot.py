@@ -127,8 +127,8 @@ class BootBeacon:
                 return
             command = msg.command
         arming = command == M.MAV_CMD_COMPONENT_ARM_DISARM and msg.param1 == 1
+        self.answered += 1
         self._text(peer, M.MAV_SEVERITY_CRITICAL if arming else M.MAV_SEVERITY_WARNING,
                    f"PreArm: {BOOT_TEXT}" if arming else BOOT_TEXT)
         peer.send(self.encoder.command_ack(command, M.MAV_RESULT_TEMPORARILY_REJECTED, 0, 0,
                                            peer.sysid, peer.compid))
-        self.answered += 1
