@@ -7,6 +7,12 @@ schemas, channels, chunks, chunk and message indexes, statistics, summary offset
 footer -- all serialised with :mod:`mcap.records`) but builds the Message and
 MessageIndex records of a chunk with NumPy, a batch per channel at a time.
 
+Integrity: the data end record carries the CRC of the whole data section (the MCAP
+spec's optional ``data_section_crc``), and an attachment ``skyloop/record-crcs.json``
+written last holds the CRC of every record that has no checksum of its own (header,
+schemas, channels, metadata) and of every chunk record as written (its own CRC covers
+only what it decompresses to), so a reader can name any record a flipped byte hit.
+
 Crash safety: every :meth:`write_chunk` ends with the chunk and its message indexes
 written through to the operating system, so a SIGKILL loses only what was not yet handed
 to ``write_chunk``; :meth:`sync` (called by the recorder about once a wall-clock second)
@@ -15,6 +21,7 @@ first message of their channel, so a reader of a file cut short still decodes it
 """
 from __future__ import annotations
 
+import json
 import os
 import struct
 import zlib
@@ -33,6 +40,7 @@ from mcap.records import (Attachment, AttachmentIndex, Channel, Chunk, ChunkInde
 from sitl.recording.chunkkernel import INDEX_HEADER, MESSAGE_RECORD_OVERHEAD, VARIABLE, build_chunk_nb
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
+RECORD_CRCS = "skyloop/record-crcs.json"     # attachment: [offset, length, crc32] per record
 ZSTD_LEVEL = 1                          # ~3x faster than the default 3, ~10 % larger
 
 
@@ -81,15 +89,18 @@ class McapWriter:
         self._start_ns: int | None = None
         self._end_ns = 0
         self._offset = 0
+        self._data_crc = 0                   # CRC-32 of everything written before the data end
+        self._record_crcs: list[list[int]] = []
         self.finished = False
-        self._write(MCAP_MAGIC + self._record(Header(profile, library)))
+        self._write(MCAP_MAGIC)
+        self._write_checked(self._record(Header(profile, library)))
         self.flush()
 
     # ------------------------------------------------------------------ registration
     def add_schema(self, name: str, encoding: str, data: bytes) -> int:
         schema = Schema(id=len(self._schemas) + 1, data=data, encoding=encoding, name=name)
         self._schemas.append(schema)
-        self._write(self._record(schema))
+        self._write_checked(self._record(schema))
         return schema.id
 
     def add_channel(self, topic: str, message_encoding: str, schema_id: int,
@@ -98,13 +109,13 @@ class McapWriter:
                           metadata=dict(metadata or {}), schema_id=schema_id)
         self._channels.append(channel)
         self._counts[channel.id] = 0
-        self._write(self._record(channel))
+        self._write_checked(self._record(channel))
         return channel.id
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
         raw = self._record(Metadata(name=name, metadata={str(k): str(v) for k, v in data.items()}))
         self._metadata_indexes.append(MetadataIndex(offset=self._offset, length=len(raw), name=name))
-        self._write(raw)
+        self._write_checked(raw)
 
     def add_attachment(self, name: str, media_type: str, data: bytes, log_time_ns: int = 0,
                        create_time_ns: int = 0) -> None:
@@ -165,7 +176,7 @@ class McapWriter:
                       uncompressed_size=len(records))
         chunk_raw = self._record(chunk)
         chunk_start = self._offset
-        self._write(chunk_raw)
+        self._write_checked(chunk_raw)          # compressed bytes can change yet decompress the same
         index_start = self._offset
         self._write(index)
         self._chunk_indexes.append(ChunkIndex(
@@ -184,7 +195,9 @@ class McapWriter:
         """Data end, summary (schemas, channels, statistics, indexes, offsets), footer."""
         if self.finished:
             return
-        self._write(self._record(DataEnd(0)))
+        table = json.dumps({"records": self._record_crcs}, separators=(",", ":")).encode()
+        self.add_attachment(RECORD_CRCS, "application/json", table)      # its own CRC covers it
+        self._write(self._record(DataEnd(self._data_crc)))
         summary_start = self._offset
         builder = RecordBuilder()
         offsets = []
@@ -230,6 +243,13 @@ class McapWriter:
     def _write(self, data: bytes) -> None:
         self._stream.write(data)
         self._offset += len(data)
+        self._data_crc = zlib.crc32(data, self._data_crc)
+
+    def _write_checked(self, raw: bytes) -> None:
+        """A record whose bytes no checksum of its own covers: its CRC goes in the
+        record-CRC table."""
+        self._record_crcs.append([self._offset, len(raw), zlib.crc32(raw)])
+        self._write(raw)
 
     def flush(self) -> None:
         self._stream.flush()

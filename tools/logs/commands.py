@@ -2,7 +2,10 @@
 
 Each handler reads the recording with :func:`tools.logs.reader.open_log` (a truncated
 file is read with a warning) and raises :class:`skyloop.errors.SkyloopError` for bad
-input, which the CLI prints as one line with exit code 2.
+input, which the CLI prints as one line with exit code 2.  A damaged file (a record that
+fails its CRC or structure check) is refused by replay, plot, analyze and export unless
+``--allow-partial`` asks them to work on what was read around the damage; ``info`` names
+the damage and exits with 1.
 """
 from __future__ import annotations
 
@@ -20,8 +23,25 @@ def _add_file(p: argparse.ArgumentParser) -> None:
 
 
 def _warn(flight) -> None:
-    for w in flight.warnings:
+    for w in flight.damage_report() + flight.warnings:
         print(f"warning: {w}", file=sys.stderr)
+
+
+def _add_partial(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--allow-partial", action="store_true",
+                   help="work on a damaged recording: what could be read around the damage")
+
+
+def _open_checked(path: str, args: argparse.Namespace, skyloop: bool = True):
+    """The recording, its warnings printed; LogError if it is damaged (without
+    --allow-partial) or, with ``skyloop``, not a skyloop recording."""
+    flight = open_log(path)
+    _warn(flight)
+    if skyloop:
+        flight.require_skyloop(allow_partial=args.allow_partial)
+    elif flight.damaged and not args.allow_partial:
+        flight.require_skyloop(allow_partial=False)
+    return flight
 
 
 # --------------------------------------------------------------------------- info
@@ -38,7 +58,7 @@ def cmd_info(args: argparse.Namespace) -> int:
         print(json.dumps(s, indent=2))
     else:
         print(format_summary(s))
-    return 0
+    return 1 if flight.damaged else 0
 
 
 # --------------------------------------------------------------------------- replay
@@ -54,14 +74,14 @@ def add_replay_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--resim", action="store_true",
                    help="re-run the simulator from the recording and report whether it matches")
     p.add_argument("--json", action="store_true", help="with --resim: machine-readable result")
+    _add_partial(p)
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
-    flight = open_log(args.file)
-    _warn(flight)
+    flight = _open_checked(args.file, args, skyloop=args.resim)
     if args.resim:
         from tools.logs.resim import resimulate
-        result = resimulate(flight)
+        result = resimulate(flight, allow_partial=args.allow_partial)
         print(json.dumps(result.to_dict(), indent=2) if args.json else result.describe())
         return 0 if result.match else 1
     from tools.logs.replay import ReplayWindow, replay
@@ -78,14 +98,12 @@ def add_plot_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("file2", nargs="?", default=None, help="a second recording to overlay")
     p.add_argument("--out", default=None, metavar="DIR", help="where the figures go (default <file>-plots/)")
     p.add_argument("--html", action="store_true", help="also write report.html bundling the figures")
+    _add_partial(p)
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
     from tools.logs.plots import plot_all
-    flights = [open_log(args.file)] + ([open_log(args.file2)] if args.file2 else [])
-    for f in flights:
-        _warn(f)
-        f.require_skyloop()
+    flights = [_open_checked(f, args) for f in (args.file, args.file2) if f]
     out = Path(args.out) if args.out else Path(args.file).with_suffix("").parent / (Path(args.file).stem + "-plots")
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -106,13 +124,12 @@ def cmd_plot(args: argparse.Namespace) -> int:
 def add_analyze_args(p: argparse.ArgumentParser) -> None:
     _add_file(p)
     p.add_argument("--json", action="store_true", help="machine-readable metrics")
+    _add_partial(p)
 
 
 def cmd_analyze(args: argparse.Namespace) -> int:
     from tools.logs.analyze import analyze, format_analysis
-    flight = open_log(args.file)
-    _warn(flight)
-    flight.require_skyloop()
+    flight = _open_checked(args.file, args)
     result = analyze(flight)
     print(json.dumps(result, indent=2) if args.json else format_analysis(result))
     return 0
@@ -123,14 +140,14 @@ def add_export_args(p: argparse.ArgumentParser) -> None:
     _add_file(p)
     p.add_argument("--csv", default=None, metavar="DIR", help="one CSV file per channel")
     p.add_argument("--tlog", default=None, metavar="OUT.tlog", help="the MAVLink stream as a MAVProxy tlog")
+    _add_partial(p)
 
 
 def cmd_export(args: argparse.Namespace) -> int:
     from tools.logs.export import export_csv, export_tlog
     if not args.csv and not args.tlog:
         raise LogError("export: give --csv DIR and/or --tlog OUT.tlog")
-    flight = open_log(args.file)
-    _warn(flight)
+    flight = _open_checked(args.file, args, skyloop=False)
     if args.csv:
         files = export_csv(flight, Path(args.csv))
         print(f"{len(files)} CSV files in {args.csv}")

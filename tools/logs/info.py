@@ -1,5 +1,6 @@
 """``skyloop info``: what a recording holds -- duration, vehicle, channels with message
-counts and rates, the flight's events, and whether the file is complete."""
+counts and rates, the flight's events, and whether the file is complete, cut short, or
+damaged (each damaged record with its offset, and what was read around it)."""
 from __future__ import annotations
 
 import json
@@ -17,6 +18,9 @@ def summary(flight: FlightLog) -> dict:
     return {
         "file": str(flight.path),
         "truncated": flight.truncated,
+        "damaged": flight.damaged,
+        "damage": [{"start": d.start, "end": d.end, "what": d.what, "why": d.why} for d in flight.damage],
+        "recovered": flight.recovered() if flight.damaged else "",
         "warnings": list(flight.warnings),
         "duration_s": round(flight.duration_s, 3),
         "start_s": round(flight.start_ns * 1e-9, 3),
@@ -46,11 +50,24 @@ def _result(result: dict) -> dict:
     return out
 
 
+def _state(s: dict) -> str:
+    states = []
+    if s["damaged"]:
+        states.append(f"DAMAGED ({len(s['damage'])} damaged record{'s' * (len(s['damage']) > 1)})")
+    if s["truncated"]:
+        states.append("TRUNCATED")
+    return ", ".join(states) or "complete"
+
+
 def format_summary(s: dict) -> str:
-    lines = [f"{s['file']}: {'TRUNCATED' if s['truncated'] else 'complete'} recording",
-             f"  vehicle {s['vehicle']} ({s['kind']}, seed {s['seed']}), skyloop {s['skyloop_version']}, "
-             f"recorded {s['started_utc']}",
-             f"  duration {s['duration_s']:.2f} s of sim time"]
+    lines = [f"{s['file']}: {_state(s)} recording"]
+    for d in s["damage"]:
+        lines.append(f"  damaged: {d['what']} at bytes {d['start']:,}-{d['end']:,}: {d['why']}")
+    if s["damaged"]:
+        lines.append(f"  {s['recovered']}")
+    lines += [f"  vehicle {s['vehicle']} ({s['kind']}, seed {s['seed']}), skyloop {s['skyloop_version']}, "
+              f"recorded {s['started_utc']}",
+              f"  duration {s['duration_s']:.2f} s of sim time"]
     for w in s["warnings"]:
         lines.append(f"  warning: {w}")
     lines.append(f"  {'channel':<22} {'schema':<26} {'messages':>9} {'rate Hz':>8}")

@@ -1,9 +1,12 @@
-"""Reading a flight recording (MCAP) -- whole, or cut short by a crash.
+"""Reading a flight recording (MCAP) -- whole, cut short by a crash, or damaged.
 
-The file is streamed record by record with the ``mcap`` library; chunks are
-decompressed (CRC checked) and their records indexed by a numba kernel, so a file
-that ends without its summary (the recorder was killed, the machine lost power) is read
-up to its last complete chunk and flagged ``truncated`` with a warning.  Channels are
+:mod:`tools.logs.integrity` walks the file record by record and checks every byte of it
+(CRCs, record structure); chunks are decompressed and their records indexed by a numba
+kernel.  A file that ends without its summary (the recorder was killed, the machine lost
+power) is read up to its last complete chunk and flagged ``truncated``; a damaged record
+(a flipped byte anywhere) is skipped, named with its offset in ``damage`` and the
+warnings, and reading goes on after it -- ``damaged`` logs are refused by the analysis
+commands unless asked to work on what was recovered (``--allow-partial``).  Channels are
 decoded by their schema: fixed-layout ROS 1 messages (every skyloop state channel) into
 NumPy structured arrays, JSON channels into dicts, ``skyloop/MavlinkPacket`` into raw
 packets; anything else is counted and reported, not decoded.
@@ -14,28 +17,21 @@ import io
 import json
 import logging
 import struct
-import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import lz4.frame
 import numpy as np
-import zstandard
 from mcap.data_stream import ReadDataStream
-from mcap.exceptions import McapError
 from mcap.opcode import Opcode
-from mcap.records import Attachment, Channel, Chunk, Footer, Message, Metadata, Schema
-from mcap.stream_reader import StreamReader
+from mcap.records import Attachment, Channel, Message, Metadata, Schema
 
-from sitl.recording.chunkkernel import OP_MESSAGE, scan_chunk_nb
+from sitl.recording.chunkkernel import OP_MESSAGE
 from sitl.recording.structs import SchemaParseError, dtype_from_msgdef
 from skyloop.errors import LogError
+from tools.logs.integrity import MAGIC as MCAP_MAGIC, ChunkData, Damage, scan
 
 log = logging.getLogger(__name__)
-MCAP_MAGIC = b"\x89MCAP0\r\n"
-DECOMPRESS = {"": lambda data, size: bytes(data),
-              "lz4": lambda data, size: lz4.frame.decompress(data),
-              "zstd": lambda data, size: zstandard.ZstdDecompressor().decompress(data, max_output_size=size)}
+MAGIC_FLIPS = 2                  # more differing bytes than this: not MCAP at all, not a damaged one
 
 
 @dataclass
@@ -99,7 +95,8 @@ class Packet:
 
 class FlightLog:
     """Everything in one recording.  ``truncated``: the file had no summary (or ended
-    mid-record); ``warnings``: what could not be read or decoded, in words."""
+    mid-record); ``damage``: records that failed their checks (skipped); ``warnings``:
+    what could not be read or decoded, in words."""
 
     def __init__(self, path) -> None:
         self.path = Path(path)
@@ -107,48 +104,64 @@ class FlightLog:
         self.metadata: dict[str, dict[str, str]] = {}
         self.attachments: dict[str, bytes] = {}
         self.warnings: list[str] = []
+        self.damage: list[Damage] = []
         self.truncated = False
         self._tables: dict[str, np.ndarray] = {}
+        self._spans: list[tuple[int, int]] = []       # log-time span of each chunk read
         self._read()
+
+    @property
+    def damaged(self) -> bool:
+        return bool(self.damage)
 
     # ------------------------------------------------------------------ loading
     def _read(self) -> None:
         try:
-            size = self.path.stat().st_size
+            data = self.path.read_bytes()
         except OSError as exc:
             raise LogError(f"{self.path}: cannot read: {exc.strerror or exc}") from None
-        if size == 0:
+        if not data:
             raise LogError(f"{self.path}: the file is empty (not a flight recording)")
-        with open(self.path, "rb") as fh:
-            head = fh.read(len(MCAP_MAGIC))
-            if head != MCAP_MAGIC:
-                raise LogError(f"{self.path}: not an MCAP file (expected the MCAP magic bytes, "
-                               f"found {head[:8]!r})")
-            fh.seek(0)
-            self._stream(fh, size)
+        head = data[:len(MCAP_MAGIC)]
+        if sum(a != b for a, b in zip(head.ljust(len(MCAP_MAGIC), b"\0"), MCAP_MAGIC)) > MAGIC_FLIPS:
+            raise LogError(f"{self.path}: not an MCAP file (expected the MCAP magic bytes, "
+                           f"found {head[:8]!r})")
+        result = scan(data)
+        self._schemas: dict[int, Schema] = {}
+        self._by_id: dict[int, ChannelInfo] = {}
+        for record in result.summary_records:       # an intact summary repeats every schema and channel
+            self._record(record)
+        for _, item in result.items:
+            if isinstance(item, ChunkData):
+                self._chunk(item)
+            else:
+                self._record(item)
+        self.truncated, self.damage = result.truncated, result.damage
         if self.truncated:
             self.warnings.insert(0, f"{self.path}: the recording was cut short (no summary at the end of "
                                     f"the file): read up to its last complete chunk, "
                                     f"{self.duration_s:.2f} s of data")
 
-    def _stream(self, fh, size: int) -> None:
-        self._schemas: dict[int, Schema] = {}
-        self._by_id: dict[int, ChannelInfo] = {}
-        footer = False
-        reader = StreamReader(fh, skip_magic=False, validate_crcs=True, emit_chunks=True)
-        try:
-            for record in reader.records:
-                if isinstance(record, Chunk):
-                    self._chunk(record)
-                elif isinstance(record, Footer):
-                    footer = True
-                else:
-                    self._record(record)
-        except (McapError, EOFError, struct.error, ValueError, OSError, RuntimeError) as exc:
-            self.truncated = True
-            log.debug("%s: stopped reading at %d of %d bytes: %s", self.path, fh.tell(), size, exc)
-            return
-        self.truncated = not footer
+    def damage_report(self) -> list[str]:
+        """One line per damaged record, then what was read around them (empty if none)."""
+        if not self.damage:
+            return []
+        return [f"{self.path}: DAMAGED: {d.describe()}" for d in self.damage] + [
+            f"{self.path}: {self.recovered()}"]
+
+    def recovered(self) -> str:
+        """What was read around the damage, in log time."""
+        if not self._spans:
+            return "no messages could be read"
+        period_ns = int(self.meta("skyloop", "batch_period_us", "500000") or 500000) * 1000
+        spans = []
+        for t0, t1 in sorted(self._spans):
+            if spans and t0 - spans[-1][1] <= period_ns // 2:
+                spans[-1][1] = max(spans[-1][1], t1)
+            else:
+                spans.append([t0, t1])
+        text = ", ".join(f"{a * 1e-9:.2f}-{b * 1e-9:.2f} s" for a, b in spans)
+        return f"read around the damage: log time {text} ({len(self._spans)} chunks)"
 
     def _record(self, record) -> None:
         if isinstance(record, Message):
@@ -170,28 +183,15 @@ class FlightLog:
         elif isinstance(record, Attachment):
             self.attachments[record.name] = record.data
 
-    def _chunk(self, chunk: Chunk) -> None:
-        """Decompress (CRC checked) and index a chunk; its messages join their channels."""
-        try:
-            raw = DECOMPRESS[chunk.compression](chunk.data, chunk.uncompressed_size)
-        except KeyError:
-            raise McapError(f"unsupported chunk compression {chunk.compression!r}") from None
-        except Exception as exc:      # the decompression libraries raise their own types
-            raise McapError(f"chunk does not decompress: {exc}") from None
-        if len(raw) != chunk.uncompressed_size or (chunk.uncompressed_crc and
-                                                   zlib.crc32(raw) != chunk.uncompressed_crc):
-            raise McapError("chunk CRC or size mismatch")
-        buf = np.frombuffer(raw, dtype=np.uint8)
-        cap = len(buf) // 9 + 1
-        op, ch, t = np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty(cap, np.int64)
-        start, length = np.empty(cap, np.int64), np.empty(cap, np.int64)
-        n = scan_chunk_nb(buf, op, ch, t, start, length)
-        if n < 0:
-            raise McapError("chunk records run past its end")
-        op, ch, t, start, length = op[:n], ch[:n], t[:n], start[:n], length[:n]
+    def _chunk(self, chunk: ChunkData) -> None:
+        """A checked chunk's messages join their channels (schemas/channels in it register)."""
+        buf = np.frombuffer(chunk.raw, dtype=np.uint8)
+        op, ch, t, start, length = chunk.op, chunk.channel, chunk.time, chunk.start, chunk.length
         for i in np.flatnonzero(op != OP_MESSAGE).tolist():          # schemas/channels in chunks
-            self._inner_record(int(op[i]), raw[start[i]:start[i] + length[i]])
+            self._inner_record(int(op[i]), chunk.raw[start[i]:start[i] + length[i]])
         msg = op == OP_MESSAGE
+        if msg.any():
+            self._spans.append((chunk.start_ns, chunk.end_ns))
         for cid in np.unique(ch[msg]).tolist():
             info = self._by_id.get(cid)
             if info is not None:
@@ -201,7 +201,10 @@ class FlightLog:
     def _inner_record(self, opcode: int, body: bytes) -> None:
         cls = {Opcode.SCHEMA: Schema, Opcode.CHANNEL: Channel}.get(opcode)
         if cls is not None:
-            self._record(cls.read(ReadDataStream(io.BytesIO(body))))
+            try:
+                self._record(cls.read(ReadDataStream(io.BytesIO(body))))
+            except Exception:              # noqa: BLE001 -- the chunk's CRC held: a foreign writer's record
+                self.warnings.append(f"a {cls.__name__} record inside a chunk does not parse, skipped")
 
     # ------------------------------------------------------------------ channels
     def has(self, topic: str) -> bool:
@@ -285,10 +288,23 @@ class FlightLog:
     def is_skyloop(self) -> bool:
         return "skyloop" in self.metadata and self.has("/truth")
 
-    def require_skyloop(self) -> None:
-        if not self.is_skyloop:
-            raise LogError(f"{self.path}: not a skyloop flight recording (no skyloop metadata or /truth "
-                           f"channel); channels: {', '.join(sorted(self.channels)) or 'none'}")
+    def require_skyloop(self, allow_partial: bool = False) -> None:
+        """LogError unless this is a skyloop recording that can be analysed: not damaged
+        (unless ``allow_partial``: work on what was recovered), with its skyloop metadata
+        and /truth messages."""
+        if self.damage and not allow_partial:
+            raise LogError(f"{self.path} is damaged ({len(self.damage)} damaged "
+                           f"record{'s' * (len(self.damage) > 1)}; first: {self.damage[0].describe()}); "
+                           f"{self.recovered()}. `skyloop info` lists the damage; --allow-partial works "
+                           f"on what was read")
+        missing = []
+        if "skyloop" not in self.metadata:
+            missing.append("no 'skyloop' metadata record")
+        if not self.has("/truth"):
+            missing.append("no /truth channel" if "/truth" not in self.channels else "no /truth messages")
+        if missing:
+            raise LogError(f"{self.path}: not a skyloop flight recording ({' and '.join(missing)}); "
+                           f"channels: {', '.join(sorted(self.channels)) or 'none'}")
 
     def undecodable(self) -> list[str]:
         """Channels this reader cannot decode (foreign encodings): topic (encoding)."""

@@ -117,8 +117,10 @@ def resimulate_run(cfg: dict, flight: FlightLog) -> Iterable:
     return resimulate(cfg, inbound)
 
 
-def resimulate(flight: FlightLog) -> ResimResult:
-    flight.require_skyloop()
+def resimulate(flight: FlightLog, allow_partial: bool = False) -> ResimResult:
+    """Re-run ``flight`` and compare; a damaged recording (``allow_partial``) is compared
+    on the samples read around the damage."""
+    flight.require_skyloop(allow_partial=allow_partial)
     cfg = recording_config(flight)
     if cfg["kind"] == "fly":
         produced = resimulate_fly(cfg)
@@ -126,4 +128,8 @@ def resimulate(flight: FlightLog) -> ResimResult:
         produced = resimulate_run(cfg, flight)
     else:
         raise LogError(f"{flight.path}: recording kind {cfg['kind']!r}: cannot re-simulate")
-    return compare_truth(flight.table("/truth"), produced, flight.truncated)
+    result = compare_truth(flight.table("/truth"), produced, flight.truncated)
+    if flight.damaged:
+        result.note = "; ".join(filter(None, [result.note, "the recording is damaged: compared the "
+                                              "samples read around the damage"]))
+    return result
