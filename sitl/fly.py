@@ -3,7 +3,10 @@
 Arms in GUIDED (taking off to the first waypoint's altitude first if the mission does not
 start with NAV_TAKEOFF), switches to AUTO, runs until the vehicle has landed and disarmed
 (or the timeout), and reports per item: reached (as the autopilot announced it), when,
-and the closest true approach to the item's position; the largest tilt; where it landed
+and the closest true approach to the item's position -- for a place visited more than
+once (DO_JUMP) the first time and the number of passes; do and condition commands
+(DO_CHANGE_SPEED, CONDITION_DELAY, DO_JUMP ...) are not places to reach: their
+``reached`` is None (``n/a``); the largest tilt; where it landed
 relative to where it meant to; and why it stopped.  Exit code 0 only for a completed
 mission that ended landed and disarmed.
 
@@ -58,13 +61,14 @@ class ItemReport:
     name: str
     target_ned: np.ndarray | None
     radius_m: float
-    reached: bool = False
-    time_s: float | None = None
+    reached: bool | None = False          # None: a do/condition command, nothing to reach
+    time_s: float | None = None           # the first time it was reached
     closest_m: float = math.inf
+    passes: int = 0                       # times reached (a DO_JUMP loop repeats items)
 
     def to_dict(self) -> dict:
         return {"seq": self.seq, "command": self.command, "name": self.name, "reached": self.reached,
-                "time_s": self.time_s,
+                "time_s": self.time_s, "passes": self.passes,
                 "closest_m": None if not math.isfinite(self.closest_m) else round(self.closest_m, 3),
                 "radius_m": self.radius_m}
 
@@ -109,7 +113,7 @@ def _truth_targets(sim: Simulation, items: list[MissionItem], home_true: np.ndar
             if it.command == NAV_LAND:
                 target[2] = np.nan       # horizontal only
         radius = it.param2 if it.command == NAV_WAYPOINT and it.param2 > 0 else radius_default
-        out.append(ItemReport(it.seq, it.command, it.name, target, radius))
+        out.append(ItemReport(it.seq, it.command, it.name, target, radius, False if it.is_nav else None))
     return out
 
 
@@ -179,7 +183,9 @@ def fly(items: list[MissionItem], config: SimConfig, timeout_s: float = 900.0,
             events.append(f"{ev.time_s:8.2f} {ev.kind.value}: {ev.text}")
             if ev.kind == EventKind.ITEM_REACHED and ev.data.get("seq") in by_seq:
                 rep = by_seq[ev.data["seq"]]
-                rep.reached, rep.time_s = True, round(ev.time_s, 2)
+                rep.passes += 1
+                if not rep.reached:
+                    rep.reached, rep.time_s = True, round(ev.time_s, 2)
                 if rep.command == NAV_LAND and rep.target_ned is not None:
                     landing_target = rep.target_ned
             elif ev.kind == EventKind.MISSION_DONE:
@@ -229,6 +235,16 @@ def default_log_path(vehicle: str, now: float | None = None) -> Path:
     """flights/<UTC time>-<vehicle>.mcap, relative to the working directory."""
     stamp = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime(now))
     return Path("flights") / f"{stamp}-{Path(vehicle).stem}.mcap"
+
+
+def _item_line(r: ItemReport) -> str:
+    """One row of the text report: a do/condition command has nothing to reach (n/a)."""
+    if r.reached is None:
+        return f"  {r.seq:3d} {r.name:<18} reached=n/a (a do/condition command)"
+    closest = "-" if not math.isfinite(r.closest_m) else f"{r.closest_m:.2f} m"
+    passes = f" ({r.passes} passes, t of the first)" if r.passes > 1 else ""
+    return (f"  {r.seq:3d} {r.name:<18} reached={'yes' if r.reached else 'no ':<3} "
+            f"t={'-' if r.time_s is None else f'{r.time_s:.1f}':>7}  closest {closest}{passes}")
 
 
 def _last_nav_reached(reports: list[ItemReport]) -> bool:
@@ -320,9 +336,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
               f"({report.flight_time_s:.1f} s armed); max tilt {report.max_tilt_deg:.1f} deg; "
               f"landing error {'-' if report.landing_error_m is None else f'{report.landing_error_m:.2f} m'}")
         for r in report.items:
-            closest = "-" if not math.isfinite(r.closest_m) else f"{r.closest_m:.2f} m"
-            print(f"  {r.seq:3d} {r.name:<18} reached={'yes' if r.reached else 'no ':<3} "
-                  f"t={'-' if r.time_s is None else f'{r.time_s:.1f}':>7}  closest {closest}")
+            print(_item_line(r))
         for n in report.notes:
             print(f"  note: {n}")
         if log_path is not None:
