@@ -4,6 +4,8 @@ overlaid dashed for comparison.
 
 Colours: setpoint orange, estimate blue, truth black.  Positions are in the autopilot's
 EKF-origin NED frame; angles in degrees; time in seconds from the recording's start.
+Yaw is drawn unwrapped (the true heading continuous; setpoint and estimate on the branch
+nearest it), so crossing +-180 deg is no 360 deg jump and no false 360 deg error.
 """
 from __future__ import annotations
 
@@ -53,15 +55,36 @@ def _finish(fig, axes, path: Path, xlabel: str = "time (s)") -> Path:
     return path
 
 
+def near_branch(t: np.ndarray, angle_rad: np.ndarray, t_ref: np.ndarray, ref_rad: np.ndarray) -> np.ndarray:
+    """``angle_rad`` (at times ``t``) moved by whole turns to lie within half a turn of the
+    continuous ``ref_rad`` (at ``t_ref``): a heading plotted next to an unwrapped one."""
+    if not len(t) or not len(t_ref):
+        return angle_rad
+    ref = np.interp(t, t_ref, ref_rad)
+    return ref + (angle_rad - ref + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def attitude_traces(s: Series, axis: int) -> tuple[np.ndarray, ...]:
+    """(t, setpoint, t, estimate, t, truth) of one Euler angle (0 roll, 1 pitch, 2 yaw),
+    rad; yaw unwrapped as the module docstring says."""
+    t_sp, t_est, t_tr = s.t(s.sp), s.t(s.est), s.t(s.truth)
+    sp, est, truth = s.sp["attitude_target_rad"][:, axis], s.est["euler_rad"][:, axis], s.truth["euler_rad"][:, axis]
+    if axis == 2:
+        truth = np.unwrap(truth)
+        sp, est = near_branch(t_sp, sp, t_tr, truth), near_branch(t_est, est, t_tr, truth)
+    return t_sp, sp, t_est, est, t_tr, truth
+
+
 def fig_attitude(data: list[Series], labels: list[str], path: Path) -> Path:
-    fig, axes = _figure(3, "Attitude: setpoint vs estimate vs truth")
+    fig, axes = _figure(3, "Attitude: setpoint vs estimate vs truth (yaw unwrapped)")
     for k, s in enumerate(data):
         st = _style(k)
         for a, name in enumerate(("roll", "pitch", "yaw")):
             ax = axes[a]
-            ax.plot(s.t(s.sp), s.sp["attitude_target_rad"][:, a] * DEG, color=SETPOINT, label=_label("setpoint", k, labels), **st)
-            ax.plot(s.t(s.est), s.est["euler_rad"][:, a] * DEG, color=ESTIMATE, label=_label("estimate", k, labels), **st)
-            ax.plot(s.t(s.truth), s.truth["euler_rad"][:, a] * DEG, color=TRUTH, label=_label("truth", k, labels), **st)
+            t_sp, sp, t_est, est, t_tr, truth = attitude_traces(s, a)
+            ax.plot(t_sp, sp * DEG, color=SETPOINT, label=_label("setpoint", k, labels), **st)
+            ax.plot(t_est, est * DEG, color=ESTIMATE, label=_label("estimate", k, labels), **st)
+            ax.plot(t_tr, truth * DEG, color=TRUTH, label=_label("truth", k, labels), **st)
             ax.set_ylabel(f"{name} (deg)")
     return _finish(fig, axes, path)
 
@@ -105,8 +128,14 @@ def fig_velocity(data: list[Series], labels: list[str], path: Path) -> Path:
     return _finish(fig, axes, path)
 
 
+def track_title(data: list[Series], flights: list[FlightLog]) -> str:
+    """The track figure's title: "with mission waypoints" only when there are some."""
+    has_mission = any(len(mission_waypoints(f, s.origin)) for s, f in zip(data, flights))
+    return "Track (top-down, EKF origin frame)" + (" with mission waypoints" if has_mission else "")
+
+
 def fig_track(data: list[Series], labels: list[str], flights: list[FlightLog], path: Path) -> Path:
-    fig, axes = _figure(1, "Track (top-down, EKF origin frame) with mission waypoints", height=7.0)
+    fig, axes = _figure(1, track_title(data, flights), height=7.0)
     ax = axes[0]
     for k, (s, f) in enumerate(zip(data, flights)):
         st = _style(k)
@@ -187,17 +216,53 @@ def fig_estimator(data: list[Series], labels: list[str], path: Path) -> Path:
     return _finish(fig, axes, path)
 
 
+MODE_LABEL_CHARS_PER_S = 0.012      # a mode's name is written on its bar if it fits (x span fraction per char)
+MODE_COLOURS = ("C0", "C1", "C2", "C4", "C5", "C6", "C8", "C9")     # no red: red is "armed"
+
+
+def mode_bars(segments: list[list[tuple]]) -> tuple[list[list[list]], dict[str, str]]:
+    """Per flight the mode runs [start s, end s, name, labelled] (a run spans arming
+    changes: one bar per mode), and one colour per mode name for every flight."""
+    names = list(dict.fromkeys(name for segs in segments for _, _, name, _ in segs))
+    colour = {name: MODE_COLOURS[i % len(MODE_COLOURS)] for i, name in enumerate(names)}
+    span = max((b for segs in segments for _, b, _, _ in segs), default=1.0) or 1.0
+    bars = []
+    for segs in segments:
+        runs: list[list] = []
+        for a, b, name, _ in segs:
+            if runs and runs[-1][2] == name:
+                runs[-1][1] = b
+            else:
+                runs.append([a, b, name])
+        bars.append([[a, b, name, (b - a) / span > MODE_LABEL_CHARS_PER_S * len(name)] for a, b, name in runs])
+    return bars, colour
+
+
 def fig_modes(flights: list[FlightLog], data: list[Series], labels: list[str], path: Path) -> Path:
-    fig, axes = _figure(len(flights), "Flight modes and arming", height=1.4)
-    for k, (f, s) in enumerate(zip(flights, data)):
-        ax = axes[k]
-        for i, (a, b, name, armed) in enumerate(mode_segments(f, s.t0_us)):
-            ax.barh(1, max(b - a, 1e-3), left=a, height=0.6, color=f"C{i % 10}", alpha=0.8)
-            ax.text(a + (b - a) / 2, 1, name, ha="center", va="center", fontsize=7)
+    """A bar per mode (one colour per mode, the same in every run and in the legend; its
+    name on the bar where it fits) above the armed/disarmed bar."""
+    from matplotlib.patches import Patch
+    fig, axes = _figure(len(flights), "Flight modes and arming", height=1.6)
+    segments = [mode_segments(f, s.t0_us) for f, s in zip(flights, data)]
+    bars, colour = mode_bars(segments)
+    span = max((b for segs in segments for _, b, _, _ in segs), default=1.0) or 1.0
+    for ax, segs, runs, label in zip(axes, segments, bars, labels):
+        for a, b, _, armed in segs:
             ax.barh(0, max(b - a, 1e-3), left=a, height=0.6, color="tab:red" if armed else "lightgrey")
+        for a, b, name, labelled in runs:
+            ax.barh(1, max(b - a, 1e-3), left=a, height=0.6, color=colour[name], alpha=0.8)
+            if labelled:
+                ax.text(a + (b - a) / 2, 1, name, ha="center", va="center", fontsize=7, clip_on=True)
         ax.set_yticks([0, 1], ["armed", "mode"])
-        ax.set_title(labels[k], fontsize=8)
-    return _finish(fig, axes, path)
+        ax.set_xlim(0.0, span * 1.01)
+        ax.set_title(label, fontsize=8)
+        ax.grid(True, alpha=0.3)
+    fig.legend([Patch(color=c, alpha=0.8) for c in colour.values()], list(colour), loc="lower center",
+               ncol=max(1, len(colour)), fontsize=7, frameon=False)
+    axes[-1].set_xlabel("time (s)")
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
+    fig.savefig(path)
+    return path
 
 
 def plot_all(flights: list[FlightLog], out_dir: Path) -> list[Path]:

@@ -4,17 +4,51 @@ from __future__ import annotations
 
 import base64
 import html
-import json
+import math
 from pathlib import Path
 
 from skyloop.errors import LogError
+from tools.logs.analyze import STEP_MIN
 from tools.logs.info import summary
+
+NO_STEPS = (f"{math.degrees(STEP_MIN['roll']):g} deg in roll or pitch, {math.degrees(STEP_MIN['yaw']):g} deg in "
+            f"yaw, {STEP_MIN['altitude']:g} m in altitude")
 
 
 def _table(rows: list[list], head: list[str]) -> str:
     cells = "".join(f"<th>{html.escape(h)}</th>" for h in head)
     body = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in r) + "</tr>" for r in rows)
     return f"<table><tr>{cells}</tr>{body}</table>"
+
+
+def _num(value) -> str:
+    """A measured number for people: 3 significant digits (no 16-digit floats)."""
+    if value is None:
+        return "-"
+    if isinstance(value, float):
+        return f"{value:.3g}" if abs(value) < 1e4 else f"{value:.0f}"
+    return str(value)
+
+
+UNITS = {"m": "m", "m_s": "m/s", "deg": "deg", "mah": "mAh", "wh": "Wh", "v": "V", "pct": "%", "a": "A",
+         "s": "s"}
+
+
+def _name(key: str) -> str:
+    """'horizontal_rms_m' -> 'horizontal rms (m)'."""
+    for suffix in sorted(UNITS, key=len, reverse=True):
+        if key.endswith("_" + suffix):
+            return f"{key[:-len(suffix) - 1].replace('_', ' ')} ({UNITS[suffix]})"
+    return key.replace("_", " ")
+
+
+def _flat(d: dict, prefix: str = ""):
+    """(name, value) pairs of a nested dict, names joined with a space."""
+    for k, v in d.items():
+        if isinstance(v, dict):
+            yield from _flat(v, f"{prefix}{_name(k)} ")
+        else:
+            yield f"{prefix}{_name(k)}", v
 
 
 def _flight_section(flight, analysis: dict) -> str:
@@ -27,17 +61,21 @@ def _flight_section(flight, analysis: dict) -> str:
     parts.append("<h3>Events</h3>" + _table([[e["t_s"], e["kind"], e["text"]] for e in s["events"]],
                                              ["t (s)", "event", "text"]))
     steps = analysis.get("steps", [])
-    parts.append("<h3>Step responses</h3>" + _table(
-        [[st["t_s"], st["axis"], f"{st['from']:.2f} -> {st['to']:.2f} {st['units']}", st["rise_time_s"],
-          round(st["overshoot_pct"], 1), st["settling_time_s"]] for st in steps],
-        ["t (s)", "axis", "step", "rise (s)", "overshoot (%)", "settling (s)"]))
-    parts.append("<h3>Tracking per mission leg</h3>" + _table(
-        [[leg["seq"], leg["start_s"], leg["duration_s"], round(leg["horizontal_rms_m"], 3),
-          round(leg["horizontal_max_m"], 3), round(leg["altitude_rms_m"], 3), round(leg["altitude_max_m"], 3)]
-         for leg in analysis.get("tracking", [])],
-        ["item", "start (s)", "duration (s)", "horiz rms (m)", "horiz max (m)", "alt rms (m)", "alt max (m)"]))
-    parts.append("<h3>Estimator, battery, flight time</h3><pre>" + html.escape(json.dumps(
-        {k: analysis.get(k) for k in ("estimator", "battery", "flight_time")}, indent=2)) + "</pre>")
+    parts.append("<h3>Step responses</h3>" + (_table(
+        [[st["t_s"], st["axis"], f"{st['from']:.2f} -> {st['to']:.2f} {st['units']}", _num(st["rise_time_s"]),
+          _num(st["overshoot_pct"]), _num(st["settling_time_s"])] for st in steps],
+        ["t (s)", "axis", "step", "rise (s)", "overshoot (%)", "settling (s)"]) if steps else
+        f"<p>none: no attitude or altitude command step (at least {NO_STEPS}) in this flight.</p>"))
+    legs = analysis.get("tracking", [])
+    parts.append("<h3>Tracking per mission leg</h3>" + (_table(
+        [[leg["seq"], leg["start_s"], leg["duration_s"], _num(leg["horizontal_rms_m"]),
+          _num(leg["horizontal_max_m"]), _num(leg["altitude_rms_m"]), _num(leg["altitude_max_m"])]
+         for leg in legs],
+        ["item", "start (s)", "duration (s)", "horiz rms (m)", "horiz max (m)", "alt rms (m)", "alt max (m)"])
+        if legs else "<p>none: no mission was flown in AUTO.</p>"))
+    parts.append("<h3>Estimator, battery, flight time</h3>" + _table(
+        [[group.replace("_", " "), name, _num(value)] for group in ("estimator", "battery", "flight_time")
+         for name, value in _flat(analysis.get(group) or {})], ["", "quantity", "value"]))
     parts.append("<h3>Channels</h3>" + _table([[c["topic"], c["schema"], c["messages"], c["rate_hz"]]
                                                 for c in s["channels"]], ["topic", "schema", "messages", "rate (Hz)"]))
     return "\n".join(parts)

@@ -150,14 +150,16 @@ def cmd_response(args: argparse.Namespace) -> int:
     if args.json:
         print_json(data.to_dict())
         return 0
+    from tools.analysis.aircraft.plots import SCALES            # the plot's units: deg, deg/s, g
     print(f"{data.vehicle}: {signal.label} at t = {signal.start_s:g} s, {args.duration:g} s "
-          f"simulated; peak perturbations (SI, rad)")
-    print(f"{'output':>8}{'linear':>14}" + (f"{'nonlinear':>14}{'max diff':>12}" if data.nonlinear else ""))
+          f"simulated; peak perturbations in the plot's units (--json: SI, rad)")
+    print(f"{'output':>14}{'linear':>12}" + (f"{'nonlinear':>12}{'max diff':>11}" if data.nonlinear else ""))
     for name, lin in data.linear.items():
-        line = f"{name:>8}{abs(lin).max():14.5g}"
+        label, k = SCALES.get(name, (name, 1.0))
+        line = f"{label:>14}{abs(lin).max() * k:12.4g}"
         if data.nonlinear is not None:
             nl = data.nonlinear[name]
-            line += f"{abs(nl).max():14.5g}{abs(nl - lin).max():12.3g}"
+            line += f"{abs(nl).max() * k:12.4g}{abs(nl - lin).max() * k:11.3g}"
         print(line)
     if args.plot:
         print(f"plot written to {args.plot}")

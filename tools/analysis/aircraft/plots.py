@@ -24,6 +24,7 @@ SWEEP_FIGURES = (("short_period_wn", "short-period wn (rad/s)"),
                  ("phugoid_wn", "phugoid wn (rad/s)"), ("phugoid_zeta", "phugoid zeta"),
                  ("dutch_roll_wn", "dutch-roll wn (rad/s)"), ("dutch_roll_zeta", "dutch-roll zeta"),
                  ("roll_tau_s", "roll time constant (s)"), ("spiral_tau_s", "spiral time constant (s)"))
+MIN_REL_SPAN = 0.01           # a sweep figure varying less than 1 % of its size is drawn flat
 
 
 def _pyplot():
@@ -57,7 +58,8 @@ def plot_response(data: ResponseData, path: str | Path) -> Path:
     ax.grid(True)
     for extra in axes[len(names) + 1:]:
         extra.set_visible(False)
-    for ax in axes[-cols:]:
+    for ax in axes[len(names) + 1 - cols:len(names) + 1]:     # the lowest shown plot of each column
+        ax.tick_params(labelbottom=True)
         ax.set_xlabel("time (s)")
     axes[0].legend(loc="best", fontsize="small")
     fig.suptitle(f"{data.vehicle}: {data.signal.label}")
@@ -66,6 +68,21 @@ def plot_response(data: ResponseData, path: str | Path) -> Path:
     fig.savefig(out, dpi=110)
     plt.close(fig)
     return out
+
+
+def _plain_axis(ax, ys: list[float]) -> None:
+    """Tick labels as plain numbers (no '+1.69' offset, no 1e-4 scale), and a figure that
+    hardly varies drawn flat -- a y range of at least MIN_REL_SPAN of its size -- with
+    how little it varies said on the plot, so a 1e-4 change does not look like a trend."""
+    ax.ticklabel_format(axis="y", useOffset=False, style="plain")
+    if not ys:
+        return
+    lo, hi = min(ys), max(ys)
+    mid, size = 0.5 * (lo + hi), max(abs(lo), abs(hi))
+    if size > 0 and hi - lo < MIN_REL_SPAN * size:
+        ax.set_ylim(mid - MIN_REL_SPAN * size, mid + MIN_REL_SPAN * size)
+        ax.text(0.02, 0.9, f"varies by {100 * (hi - lo) / size:.2g} %", transform=ax.transAxes,
+                fontsize=7, va="top")
 
 
 def plot_sweep(result: SweepResult, path: str | Path) -> Path:
@@ -77,10 +94,12 @@ def plot_sweep(result: SweepResult, path: str | Path) -> Path:
     fig, axes = plt.subplots(rows, 2, figsize=(10, 2.4 * rows), sharex=True)
     axes = axes.ravel()
     for ax, (key, label) in zip(axes, shown):
-        ax.plot(result.values, result.series(key), "ko-")
+        ys = result.series(key)
+        ax.plot(result.values, ys, "ko-")
         ax.axvline(result.base_value, color="0.6", lw=0.8)
         ax.set_ylabel(label)
         ax.grid(True)
+        _plain_axis(ax, [y for y in ys if y is not None and math.isfinite(y)])
     for extra in axes[len(shown):]:
         extra.set_visible(False)
     for ax in axes[-2:]:

@@ -1,5 +1,6 @@
 """The aircraft commands end to end: trim, linearize, modes, response, sweep, design."""
 import json
+import math
 
 import pytest
 
@@ -110,3 +111,35 @@ def test_default_lqr_yaw_damper_damps_the_dutch_roll(capsys):
     assert after["wn_rad_s"] == pytest.approx(before["wn_rad_s"], rel=0.1)
     assert -2.0 < d["gains"]["r"] < -0.5
     assert all(m["eigenvalue"][0] < 0.0 for m in d["closed_loop_modes"])
+
+
+def test_response_prints_in_the_units_of_its_plot(capsys):
+    """The text table and the plot agree: degrees, deg/s and g (the JSON stays SI)."""
+    d = run_json(capsys, "response", "--vehicle", "learjet24", "--input", "elevator-doublet", "--duration", "8")
+    code, out, _ = run(capsys, "response", "--vehicle", "learjet24", "--input", "elevator-doublet",
+                       "--duration", "8")
+    assert code == 0
+    rows = {line.split()[0]: line.split() for line in out.splitlines()[2:]}
+    assert rows["a_z"][1] == "(g)" and rows["alpha"][1] == "(deg)" and rows["q"][1] == "(deg/s)"
+    peak_g = max(abs(v) for v in d["linear"]["a_z"]) / 9.80665
+    assert float(rows["a_z"][2]) == pytest.approx(peak_g, rel=1e-3)
+    peak_deg = math.degrees(max(abs(v) for v in d["linear"]["alpha"]))
+    assert float(rows["alpha"][2]) == pytest.approx(peak_deg, rel=1e-3)
+
+
+def test_sweep_plot_axes_show_plain_numbers_and_a_flat_line_for_a_flat_figure(tmp_path):
+    pytest.importorskip("matplotlib")
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from tools.analysis.aircraft.plots import _plain_axis
+    fig = Figure()
+    FigureCanvasAgg(fig)
+    ax = fig.subplots()
+    ys = [4.7131 + 1e-5 * k for k in range(11)]          # the Dutch roll vs CLa: varies by 2e-5
+    ax.plot(range(11), ys)
+    _plain_axis(ax, ys)
+    fig.canvas.draw()
+    assert ax.yaxis.get_major_formatter().get_offset() == ""
+    lo, hi = ax.get_ylim()
+    assert hi - lo >= 0.009 * 4.7131 and lo < min(ys) and hi > max(ys)
