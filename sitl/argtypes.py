@@ -14,8 +14,11 @@ def speedup(text: str) -> float:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a number or 'max', got {text!r}") from None
+    if math.isinf(value) and value > 0:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a speed-up: for as fast as possible use 'max' "
+                                         f"(lockstep)")
     if not (value > 0 and math.isfinite(value)):
-        raise argparse.ArgumentTypeError(f"speed-up must be positive, got {text!r}")
+        raise argparse.ArgumentTypeError(f"speed-up must be positive (or 'max'), got {text!r}")
     return value
 
 

@@ -13,6 +13,8 @@ from skyloop.errors import MissionError
 def load_mission(path: str | Path) -> list[MissionItem]:
     """Items of a QGC WPL file (seq 0 = home), validated; MissionError names the problem."""
     path = Path(path)
+    if path.is_dir():
+        raise MissionError(f"{path}: is a directory, not a mission file")
     if not path.is_file():
         raise MissionError(f"{path}: no such mission file")
     loader = mavwp.MAVWPLoader()

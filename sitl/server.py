@@ -52,6 +52,9 @@ CAPABILITIES = (M.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT | M.MAV_PROTOCOL_CAPABIL
                 | M.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
                 | M.MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET | M.MAV_PROTOCOL_CAPABILITY_MAVLINK2
                 | M.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE | M.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY)
+# events that are no STATUSTEXT: parameter changes (PARAM_VALUE says them), the takeoff
+# (the mode says 'Takeoff to N m' / the mission 'Mission: 1 ...', as ArduCopter says it once)
+SILENT_EVENTS = (EventKind.PARAM, EventKind.TAKEOFF)
 FW_VERSION = (4 << 24) | (5 << 16) | (7 << 8) | 255     # reported like ArduCopter 4.5.7 (official)
 
 
@@ -293,7 +296,7 @@ class SitlServer:
                 data = home_position(self.link)
                 if data:
                     self.broadcast(data)
-            if ev.text and ev.severity <= Severity.INFO and ev.kind != EventKind.PARAM:
+            if ev.text and ev.severity <= Severity.INFO and ev.kind not in SILENT_EVENTS:
                 self.text(None, SEVERITY[ev.severity], ev.text)
         if beat:
             self.broadcast(heartbeat(self.link))

@@ -56,11 +56,19 @@ def _load(ref: str):
     return getattr(importlib.import_module(module), name)
 
 
+class Parser(argparse.ArgumentParser):
+    """argparse with the error first and short: the message, then where the help is
+    (not the whole usage block before it); subcommand parsers are of this class too."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message}\n(`{self.prog} --help` lists the options)\n")
+
+
 def build_parser(only: str | None = "*") -> argparse.ArgumentParser:
     """The argument parser; ``only``: build the arguments of that command alone ("*" all,
     None none) -- each command's module is imported to add them, and importing all of
     them (python-control, scipy.signal, matplotlib...) would cost `skyloop run` a second."""
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="skyloop", description="MAVLink SITL flight simulator and flight-dynamics toolkit")
     parser.add_argument("--version", action="version", version=f"skyloop {__version__}")
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output")

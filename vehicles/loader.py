@@ -129,6 +129,9 @@ def vehicle_path(name_or_path: str) -> Path:
     shipped = DATA_DIR / f"{name_or_path}.toml"
     if shipped.is_file():
         return shipped
+    if candidate.suffix == ".toml" or len(candidate.parts) > 1:     # a path, not a name
+        what = "is a directory, not a vehicle .toml file" if candidate.is_dir() else "no such file"
+        raise VehicleConfigError(f"vehicle file {name_or_path}: {what}")
     known = ", ".join(v.name for v in list_vehicles())
     raise VehicleConfigError(f"unknown vehicle {name_or_path!r}: expected one of {known} "
                              f"or a path to a .toml file")

@@ -30,7 +30,8 @@ def add_trim_args(p: argparse.ArgumentParser) -> None:
 def add_linearize_args(p: argparse.ArgumentParser) -> None:
     add_trim_args(p)
     p.add_argument("--wrench", action="store_true",
-                   help="multirotors: inputs are seed 000's Zc, Lc, Mc, Nc instead of motor commands")
+                   help="multirotors: inputs are the collective thrust and moments Zc, Lc, Mc, Nc of the "
+                        "ASEN 3128 review (README References) instead of motor commands")
     p.add_argument("--decoupled", action="store_true",
                    help="aircraft: print the longitudinal and lateral models separately")
 

@@ -65,12 +65,16 @@ def summarise(rows: list[dict], limit_m: float) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m tools.flights.hover_hold", description=__doc__.split("\n\n")[0])
-    p.add_argument("--vehicle", default="quad-x")
-    p.add_argument("--seeds", type=int, default=60)
-    p.add_argument("--seconds", type=float, default=20.0)
-    p.add_argument("--limit", type=float, default=0.2, help="distance counted as held, m")
-    p.add_argument("--param", action="append", type=argtypes.name_value, default=[], metavar="NAME=VALUE")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--vehicle", default="quad-x", help="vehicle name or .toml path (default quad-x)")
+    p.add_argument("--seeds", type=int, default=60, metavar="N",
+                   help="hover-holds to fly, seeds 0..N-1 of every noise source (default 60)")
+    p.add_argument("--seconds", type=float, default=20.0, metavar="S",
+                   help="simulated seconds of each hold, after the climb to 10 m and 8 s of settling (default 20)")
+    p.add_argument("--limit", type=float, default=0.2, metavar="M",
+                   help="largest distance from the hold point counted as held, m (default 0.2)")
+    p.add_argument("--param", action="append", type=argtypes.name_value, default=[], metavar="NAME=VALUE",
+                   help="set an autopilot parameter for every hold (repeatable)")
+    p.add_argument("--json", action="store_true", help="print every seed's figures as JSON")
     args = p.parse_args(argv)
     params = dict(args.param)
     if args.seeds < 1 or not args.seconds > 0:

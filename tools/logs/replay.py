@@ -60,10 +60,12 @@ def select_packets(flight: FlightLog, window: ReplayWindow, peer: str | None = N
 
 
 class Progress:
-    """A one-line progress bar on a terminal stream (carriage return, ~10 Hz)."""
+    """A one-line progress bar on a terminal stream (carriage return, ~10 Hz); nothing
+    when the stream is not a terminal (a pipe, a file: a log of carriage returns helps
+    nobody)."""
 
     def __init__(self, stream, total_s: float, width: int = 30) -> None:
-        self.stream = stream
+        self.stream = stream if _is_terminal(stream) else None
         self.total_s = max(total_s, 1e-9)
         self.width = width
         self._last = -1.0
@@ -82,6 +84,13 @@ class Progress:
         if self.stream is not None:
             self.stream.write("\n")
             self.stream.flush()
+
+
+def _is_terminal(stream) -> bool:
+    try:
+        return stream is not None and stream.isatty()
+    except (AttributeError, ValueError, OSError):
+        return False
 
 
 class Replayer:

@@ -75,7 +75,8 @@ def test_replay_sends_the_same_packets_with_the_recorded_timing(square_log, spee
         # while (measured: up to ~50 ms at load 3.6 on 2 CPUs): allowed for 2 % of packets
         assert np.mean(miss > TIMING_TOLERANCE_S) <= OUTLIERS and miss.max() < 5 * TIMING_TOLERANCE_S
     assert abs(arrival[-1] - (end - start) / speed) < 0.6 / speed + TIMING_TOLERANCE_S
-    assert "100.0%" in err and f"replayed {len(expected)} packets" in err
+    assert f"replayed {len(expected)} packets" in err
+    assert "\r" not in err and "%" not in err           # stderr is a pipe here: no progress bar drawn
     msgs = [m.get_type() for m in mavlink.MAVLink(None).parse_buffer(b"".join(d for _, d in got))]
     assert "HEARTBEAT" in msgs and "ATTITUDE" in msgs
 

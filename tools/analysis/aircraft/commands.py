@@ -171,13 +171,14 @@ def add_sweep_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--vehicle", default="learjet24", help="fixed-wing vehicle name or .toml path")
     p.add_argument("--param", required=True,
                    help="derivative to vary, named as in the data file: "
-                        + " ".join(COEFFICIENT_NAMES) + " (seed 004 sweeps CLa Cma Clb Cnb Cmu Cmq "
-                        "Clp Cnr); a alpha, ad alpha-dot, b beta, de/da/dr surfaces, Cl roll, CL lift")
+                        + " ".join(COEFFICIENT_NAMES) + " (Wilhelm's Learjet 24 report sweeps CLa Cma Clb "
+                        "Cnb Cmu Cmq Clp Cnr); a alpha, ad alpha-dot, b beta, de/da/dr surfaces, Cl roll, CL lift")
     p.add_argument("--range", default="-20%:+20%", dest="range_",
                    help="LO:HI as percentages of the base value (-20%%:+20%%) or absolute values")
     p.add_argument("--steps", type=int, default=11, help="number of values (>= 2)")
     p.add_argument("--method", choices=METHODS, default="nonlinear",
-                   help="nonlinear: re-trim and linearise the model; analytic: seed 004's model")
+                   help="nonlinear: re-trim and linearise the model; analytic: the state-variable "
+                        "model of Wilhelm's Learjet 24 report (README References)")
     p.add_argument("--plot", default=None, metavar="PNG", help="write a plot to this file")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     # let "--range -20%:+20%" through: argparse only treats plain negative numbers

@@ -22,7 +22,7 @@ import numpy as np
 
 from skyloop.errors import ParameterError
 from tools.analysis.aircraft.linear import DecoupledModels
-from tools.analysis.aircraft.modes import by_name, lateral_modes, longitudinal_modes
+from tools.analysis.aircraft.modes import by_name, lateral_modes, longitudinal_modes, named_after
 from tools.analysis.modes import Mode
 
 #: loop -> (axis, surface, target mode, default LQR state weights)
@@ -131,7 +131,7 @@ def design(models: DecoupledModels, loop: str, method: str = "lqr",
     k = np.asarray(k).reshape(-1)
     namer = _namer(axis)
     open_loop = namer(a, states)
-    closed = namer(a - b @ k.reshape(1, -1), states)
+    closed = named_after(a, a - b @ k.reshape(1, -1), states, namer)
     return Design(models.vehicle, loop, method, states, surface, k, tuple(open_loop), tuple(closed))
 
 

@@ -17,9 +17,12 @@ Any other root keeps the generic name :mod:`tools.analysis.modes` gives it.
 from __future__ import annotations
 
 import dataclasses
-import numpy as np
 
-from tools.analysis.modes import ZERO_TOL, Mode, modes
+import numpy as np
+import scipy.linalg
+from scipy.optimize import linear_sum_assignment
+
+from tools.analysis.modes import ZERO_TOL, Mode, modes, participation
 
 LONGITUDINAL = "longitudinal"
 LATERAL = "lateral"
@@ -74,6 +77,60 @@ def lateral_modes(a: np.ndarray, state_names) -> list[Mode]:
     elif real:
         out.append(_rename(real[0], "roll" if osc else "lateral_real_1"))
     return sorted(out, key=lambda m: m.wn_rad_s)
+
+
+def named_after(a_open: np.ndarray, a_closed: np.ndarray, state_names, namer) -> list[Mode]:
+    """Modes of a closed loop ``a_closed`` named after the open-loop mode (of ``a_open``,
+    named by ``namer``: :func:`longitudinal_modes` / :func:`lateral_modes`) each one grew
+    out of -- matched one to one by mode shape (eigenvector magnitudes), not by place in
+    the spectrum: feedback moves poles past one another (a yaw damper's 0.05 s real pole
+    is the dutch roll split in two, not the spiral).  A closed-loop pair made of two
+    open-loop modes is ``<a>_<b>_oscillation`` (roll and spiral coupled by bank feedback:
+    ``roll_spiral_oscillation``); a real pole from an open-loop pair ``<pair>_real``."""
+    open_named = namer(a_open, state_names)
+    vo, so = _shapes(a_open)
+    vc, sc = _shapes(a_closed)
+    name_of = [min(open_named, key=lambda m: min(abs(m.eigenvalue - lam), abs(m.eigenvalue.conjugate() - lam))).name
+               for lam in vo]
+    rows, cols = linear_sum_assignment(-np.abs(sc.T @ so))
+    origin = dict(zip(rows.tolist(), cols.tolist()))
+    osc_open = {m.name for m in open_named if m.eigenvalue.imag != 0.0}
+    out = []
+    for m in modes(a_closed, tuple(state_names)):
+        tol = 1e-9 * max(1.0, abs(m.eigenvalue))
+        idx = [i for i, lam in enumerate(vc) if min(abs(lam - m.eigenvalue), abs(lam - m.eigenvalue.conjugate())) <= tol]
+        names = sorted({name_of[origin[i]] for i in idx}) or [m.name]
+        if len(names) > 1:
+            name = "_".join(n.removesuffix("_oscillation") for n in names) + "_oscillation"
+        elif m.eigenvalue.imag == 0.0 and names[0] in osc_open:
+            name = f"{names[0]}_real"
+        else:
+            name = names[0]
+        out.append(_rename(m, name))
+    return _numbered(sorted(out, key=lambda m: m.wn_rad_s))
+
+
+def _shapes(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues and each one's participation factors (columns, unit norm: how much
+    each state takes part in the mode; independent of the states' units)."""
+    vals, left, right = scipy.linalg.eig(np.asarray(a, dtype=float), left=True, right=True)
+    parts = np.stack([participation(left[:, k], right[:, k]) for k in range(len(vals))], axis=1)
+    return vals, parts / np.maximum(np.linalg.norm(parts, axis=0), 1e-300)
+
+
+def _numbered(found: list[Mode]) -> list[Mode]:
+    """Repeated names get _1, _2 ... (slowest first)."""
+    count: dict[str, int] = {}
+    for m in found:
+        count[m.name] = count.get(m.name, 0) + 1
+    seen: dict[str, int] = {}
+    out = []
+    for m in found:
+        if count[m.name] > 1:
+            seen[m.name] = seen.get(m.name, 0) + 1
+            m = _rename(m, f"{m.name}_{seen[m.name]}")
+        out.append(m)
+    return out
 
 
 def aircraft_modes(longitudinal, lateral) -> list[Mode]:

@@ -143,3 +143,18 @@ def test_sweep_plot_axes_show_plain_numbers_and_a_flat_line_for_a_flat_figure(tm
     assert ax.yaxis.get_major_formatter().get_offset() == ""
     lo, hi = ax.get_ylim()
     assert hi - lo >= 0.009 * 4.7131 and lo < min(ys) and hi > max(ys)
+
+
+def test_closed_loop_modes_are_named_after_the_open_loop_mode_they_grew_out_of(capsys):
+    """Feedback moves poles past one another: a strong yaw damper splits the dutch roll
+    into fast real poles (~0.05 s) -- no 'spiral'; bank feedback couples roll and spiral into
+    an oscillation, which keeps its roll/phi shape -- and the dutch roll keeps its name."""
+    d = run_json(capsys, "design", "--vehicle", "aerosonde", "--loop", "yaw-damper", "--lqr")
+    fast = [m for m in d["closed_loop_modes"] if m["tau_s"] is not None and m["tau_s"] < 0.1]
+    assert fast and all("spiral" not in m["name"] for m in fast)
+    assert {m["name"] for m in fast} == {"roll", "dutch_roll_real"}
+    d = run_json(capsys, "design", "--vehicle", "learjet24", "--loop", "roll-attitude", "--lqr")
+    named = {m["name"]: m for m in d["closed_loop_modes"]}
+    assert set(named) == {"dutch_roll", "roll_spiral_oscillation"}
+    assert named["dutch_roll"]["dominant_states"][:2] in (["r", "beta"], ["beta", "r"])
+    assert named["roll_spiral_oscillation"]["dominant_states"][0] in ("p", "phi")
