@@ -8,7 +8,10 @@ into numba's on-disk cache side by side, then the ticks of this process load the
 there (and compile only the fused tick).  With the kernels already on disk, or in this
 process, it does nothing.  The workers compile on scratch copies of the simulation (a
 fork): nothing they run reaches this process but the cache files, which numba writes
-atomically.
+atomically.  Two workers only help with a core to spare: on a machine already busy
+(load average above the number of cores less one) the same compiling in parallel costs
+~20 % more CPU time and ends later (measured at load 5 on 2 cores: 23 s against 20 s
+serially; idle: ~15 s against ~22 s), so then the ticks compile as before.
 """
 from __future__ import annotations
 
@@ -55,14 +58,17 @@ def _worker(job, sim) -> None:
         log.debug("kernel warm-up %s: the scratch run failed after compiling", job.__name__, exc_info=True)
 
 
-def compile_kernels(sim) -> None:
+def compile_kernels(sim, parallel: bool | None = None) -> list[int]:
     """Before the first tick of ``sim`` (a :class:`sitl.simulation.Simulation`): on a
     first run, compile the autopilot's and the physics' kernels in two forked workers at
-    once and wait for them (see the module docstring); otherwise return at once."""
+    once and wait for them (see the module docstring); otherwise return at once.
+    ``parallel``: None decides by the load average, True/False forces it.  Returns the
+    workers' exit codes (empty if none ran)."""
     jobs = [job for job, kernel in ((_autopilot, fast_loop_nb), (_physics, multirotor_step_nb))
             if not kernel.signatures and not on_disk(kernel)]
-    if len(jobs) < 2 or not _fork_available():
-        return
+    wanted = _core_to_spare() if parallel is None else parallel
+    if len(jobs) < 2 or not _fork_available() or not wanted:
+        return []
     ctx = multiprocessing.get_context("fork")
     with signals.deferred():                 # no worker left half-started by a Ctrl-C
         procs = [ctx.Process(target=_worker, args=(job, sim), name=f"skyloop-compile{job.__name__}",
@@ -78,6 +84,14 @@ def compile_kernels(sim) -> None:
                 p.kill()
                 p.join()
     log.debug("kernel workers done: exit codes %s", [p.exitcode for p in procs])
+    return [p.exitcode for p in procs]
+
+
+def _core_to_spare() -> bool:
+    try:
+        return os.getloadavg()[0] <= (os.cpu_count() or 1) - 1.0
+    except (AttributeError, OSError):
+        return True
 
 
 def _fork_available() -> bool:

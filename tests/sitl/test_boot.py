@@ -164,3 +164,31 @@ def test_a_first_run_says_what_it_does_answers_from_its_first_heartbeat_and_gets
     log = FlightLog(next((tmp_path / "flights").glob("*.mcap")))
     assert not log.truncated and log.metadata["result"]["ended"] == "interrupted: SIGINT"
     print(f"first heartbeat {first_hb_s:.2f} s, GUIDED accepted {accepted:.1f} s")
+
+
+PARALLEL = """
+import numpy as np
+from sitl.simulation import SimConfig, Simulation
+from sitl.warmup import KERNELS, compile_kernels, kernels_cold
+from skyloop.kernel_cache import on_disk
+assert kernels_cold()
+sim = Simulation(SimConfig(seed=6))
+codes = compile_kernels(sim, parallel=True)
+assert codes == [0, 0], codes
+assert sim.time_us == 0 and all(on_disk(k) for k in KERNELS[:2])
+twin = Simulation(SimConfig(seed=6))
+for s in (sim, twin):
+    s.run_for(2.0)
+assert np.array_equal(sim.aircraft.x, twin.aircraft.x) and np.array_equal(sim.autopilot.st, twin.autopilot.st)
+print("PARALLEL OK")
+"""
+
+
+def test_kernels_compiled_by_the_parallel_workers_leave_the_flight_unchanged(tmp_path):
+    """A first run's two compile workers (forced on, whatever the load): both finish, the
+    kernels are in the cache, and the simulation they were forked from flies exactly as a
+    twin that never saw them."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba-cache"))
+    proc = subprocess.run([sys.executable, "-c", PARALLEL], cwd=tmp_path, env=env, capture_output=True,
+                          text=True, timeout=600)
+    assert proc.returncode == 0 and "PARALLEL OK" in proc.stdout, proc.stderr[-2000:]
