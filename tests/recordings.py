@@ -27,6 +27,16 @@ def run_cli(*args: str, cwd: Path | None = None, timeout: float = 120.0, **kw) -
                           timeout=timeout, cwd=cwd or ROOT, **kw)
 
 
+def record(path: Path, seed: int, script) -> Path:
+    """A complete recording of ``script(sim)`` run on a new simulation of ``seed``."""
+    sim = Simulation(SimConfig(seed=seed))
+    with Recorder.to_file(path, kind="fly", telemetry=True) as rec:
+        rec.attach(sim)
+        script(sim)
+        rec.close({"ended": "completed"})
+    return path
+
+
 @pytest.fixture(scope="session")
 def square_log(tmp_path_factory) -> Path:
     """`skyloop fly` of the square mission, recorded through the library call."""

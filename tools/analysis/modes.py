@@ -131,13 +131,18 @@ def modes(a: np.ndarray, state_names: tuple[str, ...],
         wn, zeta, tau, half, double = characteristics(lam)
         out.append(Mode(namer(lam, dominant), lam, wn, zeta, tau, half, double, dominant))
     out.sort(key=lambda m: (m.wn_rad_s, m.name))
-    # disambiguate repeated names (e.g. four motor lags of one frame share a pole)
+    return numbered(out)
+
+
+def numbered(found: list[Mode]) -> list[Mode]:
+    """Repeated names get _1, _2 ... in list order (e.g. four motor lags of one frame
+    share a pole)."""
     seen: dict[str, int] = {}
-    for m in out:
+    for m in found:
         seen[m.name] = seen.get(m.name, 0) + 1
     counts: dict[str, int] = {}
     result = []
-    for m in out:
+    for m in found:
         if seen[m.name] > 1:
             counts[m.name] = counts.get(m.name, 0) + 1
             m = Mode(f"{m.name}_{counts[m.name]}", m.eigenvalue, m.wn_rad_s, m.zeta, m.tau_s,

@@ -11,9 +11,7 @@ import numpy as np
 import pytest
 from mcap.writer import Writer
 
-from sitl.recording import Recorder
-from sitl.simulation import SimConfig, Simulation
-from tests.recordings import run_cli
+from tests.recordings import record, run_cli
 from tools.logs.integrity import ChunkData, scan
 from tools.logs.reader import FlightLog
 
@@ -24,13 +22,7 @@ CHUNK_FLIPS = 150                     # random flips inside the chunks
 @pytest.fixture(scope="module")
 def short_log(tmp_path_factory):
     """A complete 2.2 s recording (a few chunks, every kind of record)."""
-    path = tmp_path_factory.mktemp("short") / "short.mcap"
-    sim = Simulation(SimConfig(seed=3))
-    with Recorder.to_file(path, kind="fly", telemetry=True) as rec:
-        rec.attach(sim)
-        sim.run_for(2.2)
-        rec.close({"ended": "completed"})
-    return path
+    return record(tmp_path_factory.mktemp("short") / "short.mcap", 3, lambda sim: sim.run_for(2.2))
 
 
 def _offsets(data: bytes) -> list[int]:

@@ -11,8 +11,7 @@ import numpy as np
 import pytest
 
 from autopilot import Mode
-from sitl.recording import Recorder
-from sitl.simulation import SimConfig, Simulation
+from tests.recordings import record
 from tools.logs.analyze import analyze
 from tools.logs.plots import attitude_traces, mode_bars, near_branch, plot_all, track_title
 from tools.logs.reader import FlightLog
@@ -23,10 +22,7 @@ from tools.logs.series import mode_segments, series
 @pytest.fixture(scope="module")
 def guided_log(tmp_path_factory):
     """GUIDED takeoff, LAND, disarmed on the ground: no mission; LAND spans the disarm."""
-    path = tmp_path_factory.mktemp("guided") / "guided.mcap"
-    sim = Simulation(SimConfig(seed=4))
-    with Recorder.to_file(path, kind="fly", telemetry=True) as rec:
-        rec.attach(sim)
+    def script(sim):
         sim.wait_ready(60)
         ap = sim.autopilot
         ap.set_mode(Mode.GUIDED)
@@ -36,8 +32,7 @@ def guided_log(tmp_path_factory):
         ap.set_mode(Mode.LAND)
         sim.run_until(lambda s: not s.autopilot.armed, 60)
         sim.run_for(3)
-        rec.close({"ended": "completed"})
-    return path
+    return record(tmp_path_factory.mktemp("guided") / "guided.mcap", 4, script)
 
 
 def test_near_branch_puts_a_heading_within_half_a_turn_of_the_reference():

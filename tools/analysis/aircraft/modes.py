@@ -22,7 +22,7 @@ import numpy as np
 import scipy.linalg
 from scipy.optimize import linear_sum_assignment
 
-from tools.analysis.modes import ZERO_TOL, Mode, modes, participation
+from tools.analysis.modes import ZERO_TOL, Mode, modes, numbered, participation
 
 LONGITUDINAL = "longitudinal"
 LATERAL = "lateral"
@@ -90,15 +90,14 @@ def named_after(a_open: np.ndarray, a_closed: np.ndarray, state_names, namer) ->
     open_named = namer(a_open, state_names)
     vo, so = _shapes(a_open)
     vc, sc = _shapes(a_closed)
-    name_of = [min(open_named, key=lambda m: min(abs(m.eigenvalue - lam), abs(m.eigenvalue.conjugate() - lam))).name
-               for lam in vo]
+    name_of = [min(open_named, key=lambda m: _gap(m.eigenvalue, lam)).name for lam in vo]
     rows, cols = linear_sum_assignment(-np.abs(sc.T @ so))
     origin = dict(zip(rows.tolist(), cols.tolist()))
     osc_open = {m.name for m in open_named if m.eigenvalue.imag != 0.0}
     out = []
     for m in modes(a_closed, tuple(state_names)):
         tol = 1e-9 * max(1.0, abs(m.eigenvalue))
-        idx = [i for i, lam in enumerate(vc) if min(abs(lam - m.eigenvalue), abs(lam - m.eigenvalue.conjugate())) <= tol]
+        idx = [i for i, lam in enumerate(vc) if _gap(m.eigenvalue, lam) <= tol]
         names = sorted({name_of[origin[i]] for i in idx}) or [m.name]
         if len(names) > 1:
             name = "_".join(n.removesuffix("_oscillation") for n in names) + "_oscillation"
@@ -107,7 +106,12 @@ def named_after(a_open: np.ndarray, a_closed: np.ndarray, state_names, namer) ->
         else:
             name = names[0]
         out.append(_rename(m, name))
-    return _numbered(sorted(out, key=lambda m: m.wn_rad_s))
+    return numbered(sorted(out, key=lambda m: m.wn_rad_s))
+
+
+def _gap(listed: complex, lam: complex) -> float:
+    """How far ``lam`` is from a mode listed by ``listed`` (a pair is listed once)."""
+    return min(abs(lam - listed), abs(lam - listed.conjugate()))
 
 
 def _shapes(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -116,21 +120,6 @@ def _shapes(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     vals, left, right = scipy.linalg.eig(np.asarray(a, dtype=float), left=True, right=True)
     parts = np.stack([participation(left[:, k], right[:, k]) for k in range(len(vals))], axis=1)
     return vals, parts / np.maximum(np.linalg.norm(parts, axis=0), 1e-300)
-
-
-def _numbered(found: list[Mode]) -> list[Mode]:
-    """Repeated names get _1, _2 ... (slowest first)."""
-    count: dict[str, int] = {}
-    for m in found:
-        count[m.name] = count.get(m.name, 0) + 1
-    seen: dict[str, int] = {}
-    out = []
-    for m in found:
-        if count[m.name] > 1:
-            seen[m.name] = seen.get(m.name, 0) + 1
-            m = _rename(m, f"{m.name}_{seen[m.name]}")
-        out.append(m)
-    return out
 
 
 def aircraft_modes(longitudinal, lateral) -> list[Mode]:
