@@ -91,13 +91,12 @@ def _recorder(args: argparse.Namespace, server: SitlServer):
         period = LIVE_BATCH_PERIOD_US
         print(f"skyloop: Foxglove live view on ws://127.0.0.1:{sinks[0].port}", file=sys.stderr)
     path = None if args.no_log else (Path(args.log) if args.log else default_log_path(args.vehicle))
-    with signals.deferred():                # a file is created and attached, or none is
-        try:
-            rec = Recorder(sinks, path=path, kind="run", telemetry=False, batch_period_us=period)
-        except LogError as exc:
-            raise SkyloopError(str(exc)) from None
-        rec.attach(server.sim, command_line=sys.argv, metadata={"run": server.run_metadata()})
-        server.recorder = rec
+    try:
+        rec = Recorder(sinks, path=path, kind="run", telemetry=False, batch_period_us=period)
+    except LogError as exc:
+        raise SkyloopError(str(exc)) from None
+    rec.attach(server.sim, command_line=sys.argv, metadata={"run": server.run_metadata()})
+    server.recorder = rec
     return rec
 
 
@@ -121,19 +120,21 @@ def cmd_run(args: argparse.Namespace) -> int:
     recorder = None
     ended, status = "completed", 0
     try:
-        recorder = _recorder(args, server)
+        with signals.deferred():            # a log file is created and attached, or none is
+            recorder = _recorder(args, server)
         server.run()
     except (KeyboardInterrupt, SystemExit) as exc:
         ended, status = f"interrupted: {signals.interrupt_name(exc)}", _status(exc)
     finally:
-        server.close()
-        if recorder is not None:
-            recorder.close({"ended": ended, "sim_time_us": str(server.sim.time_us)}, drop_if_empty=True)
-            if recorder.discarded:
-                print("skyloop: no flight log: stopped before the first simulated tick", file=sys.stderr)
-            elif recorder.path is not None:
-                state = "incomplete (write failed)" if recorder.failed else "written"
-                print(f"skyloop: flight log {recorder.path} {state}", file=sys.stderr)
+        with signals.deferred():            # a second Ctrl-C does not cut the log's finishing short
+            server.close()
+            if recorder is not None:
+                recorder.close({"ended": ended, "sim_time_us": str(server.sim.time_us)}, drop_if_empty=True)
+        if recorder is not None and recorder.discarded:
+            print("skyloop: no flight log: stopped before the first simulated tick", file=sys.stderr)
+        elif recorder is not None and recorder.path is not None:
+            state = "incomplete (write failed)" if recorder.failed else "written"
+            print(f"skyloop: flight log {recorder.path} {state}", file=sys.stderr)
     line = f"skyloop: {ended}; ran {server.sim.time_s:.1f} s of simulation in {time.monotonic() - t0:.1f} s"
     if cfg.speedup and server.lateness_s:
         late = lateness_percentiles(list(server.lateness_s))
