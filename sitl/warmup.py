@@ -9,7 +9,7 @@ there (and compile only the fused tick).  With the kernels already on disk, or i
 process, it does nothing.  The workers compile on scratch copies of the simulation (a
 fork): nothing they run reaches this process but the cache files, which numba writes
 atomically.  Two workers only help with a core to spare: on a machine already busy
-(load average above the number of cores less one) the same compiling in parallel costs
+(less than ~a core idle over a short sample) the same compiling in parallel costs
 ~20 % more CPU time and ends later (measured at load 5 on 2 cores: 23 s against 20 s
 serially; idle: ~15 s against ~22 s), so then the ticks compile as before.
 """
@@ -19,6 +19,7 @@ import logging
 import multiprocessing
 import os
 import signal
+import time
 
 from autopilot.copter.fastloop import fast_loop_nb
 from sitl.fastpath import tick_nb
@@ -28,6 +29,8 @@ from vehicles.multirotor import multirotor_step_nb
 
 log = logging.getLogger(__name__)
 FIRST_RUN_S = 20              # a cold start's compiling on the 2-core development machine (README)
+SAMPLE_S = 0.2                # how long the machine's idle time is sampled before deciding
+SPARE_CORES = 0.9             # free cores (idle + niced time) needed to compile in parallel
 KERNELS = (fast_loop_nb, multirotor_step_nb, tick_nb)
 
 
@@ -88,10 +91,27 @@ def compile_kernels(sim, parallel: bool | None = None) -> list[int]:
 
 
 def _core_to_spare() -> bool:
+    """Whether about a core is free: measured over SAMPLE_S from /proc/stat (idle and
+    niced time both count -- a niced batch job yields to us), else from the load average."""
     try:
-        return os.getloadavg()[0] <= (os.cpu_count() or 1) - 1.0
+        first = _cpu_times()
+        time.sleep(SAMPLE_S)
+        second = _cpu_times()
+        total = sum(second) - sum(first)
+        free = (second[3] + second[4] + second[1]) - (first[3] + first[4] + first[1])   # idle, iowait, nice
+        return total > 0 and free / total * (os.cpu_count() or 1) >= SPARE_CORES
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.getloadavg()[0] <= (os.cpu_count() or 1) - SPARE_CORES
     except (AttributeError, OSError):
         return True
+
+
+def _cpu_times() -> list[int]:
+    """The machine's CPU time counters (user, nice, system, idle, iowait, ...)."""
+    with open("/proc/stat") as fh:
+        return [int(v) for v in fh.readline().split()[1:]]
 
 
 def _fork_available() -> bool:
