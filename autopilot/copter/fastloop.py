@@ -59,7 +59,7 @@ def fast_loop_nb(st: np.ndarray, g: np.ndarray, sp: np.ndarray, ms: np.ndarray,
         reset_controllers_nb(st)
         sp[SP_RESET] = 0.0
     if spool != SPOOL_THROTTLE_UNLIMITED:
-        mix_nb(st, g, mix, 0.0, 0.0, 0.0, 0.0, spool, dt)
+        mix_nb(st, g, mix, 0.0, 0.0, 0.0, 0.0, spool, dt, 1.0)      # all arguments: one signature, one compile
         return
     h_mode = int(sp[SP_H_MODE])
     if h_mode == H_POSITION or h_mode == H_VELOCITY:
