@@ -69,8 +69,9 @@ def compile_kernels(sim, parallel: bool | None = None) -> list[int]:
     workers' exit codes (empty if none ran)."""
     jobs = [job for job, kernel in ((_autopilot, fast_loop_nb), (_physics, multirotor_step_nb))
             if not kernel.signatures and not on_disk(kernel)]
-    wanted = _core_to_spare() if parallel is None else parallel
-    if len(jobs) < 2 or not _fork_available() or not wanted:
+    if len(jobs) < 2 or not _fork_available():
+        return []
+    if not (_core_to_spare() if parallel is None else parallel):       # (samples the CPU: cold runs only)
         return []
     ctx = multiprocessing.get_context("fork")
     with signals.deferred():                 # no worker left half-started by a Ctrl-C
