@@ -124,6 +124,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             recorder = _recorder(args, server)
         server.run()
     except (KeyboardInterrupt, SystemExit) as exc:
+        signals.acknowledge()               # handled here: the log is finished, then the exit status
         ended, status = f"interrupted: {signals.interrupt_name(exc)}", _status(exc)
     finally:
         with signals.deferred():            # a second Ctrl-C does not cut the log's finishing short

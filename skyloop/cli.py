@@ -81,11 +81,15 @@ def build_parser(only: str | None = "*") -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    signals.install()               # first: Ctrl-C during the imports below is an exit 130 too
+    signals.install(redeliver=True)     # first: Ctrl-C during the imports below is an exit 130 too
     try:
         return _main(argv)
     except KeyboardInterrupt:
+        signals.acknowledge()
         return signals.exit_status(signal.SIGINT)
+    except SystemExit:                  # SIGTERM/SIGQUIT/SIGHUP (and argparse's own exits)
+        signals.acknowledge()
+        raise
 
 
 def _main(argv: list[str] | None) -> int:

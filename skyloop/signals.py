@@ -10,19 +10,28 @@ of a script (``skyloop run &`` without job control) that way, and Python keeps a
 inherited SIG_IGN -- ``kill -INT`` and ``kill -QUIT`` then did nothing.  An ignored
 SIGHUP is left ignored (that is what ``nohup`` asks for).
 
+An interrupt raised where a library swallows it (a bare ``except:`` around an import in
+pymavlink, for one) would be lost; so with ``install(redeliver=True)`` (the command line)
+the signal is delivered again every ``REDELIVER_S`` until the command says it has been
+handled (:func:`acknowledge`, which :func:`skyloop.cli.main` calls when the exception
+reaches it); once acknowledged, a late delivery is ignored.
+
 :func:`deferred` holds these signals over a short critical section (finalising a log,
 forking the writer process): one that arrives meanwhile takes effect when it ends.
 """
 from __future__ import annotations
 
 import contextlib
+import os
 import signal
 import sys
+import threading
 
 NAMES = {signal.SIGINT: "SIGINT", signal.SIGTERM: "SIGTERM", signal.SIGQUIT: "SIGQUIT",
          signal.SIGHUP: "SIGHUP"}
 ENDING = tuple(NAMES)
 RESPECT_IGNORED = (signal.SIGHUP,)     # nohup: stay ignored
+REDELIVER_S = 0.5                      # an unacknowledged interrupt comes again after this
 
 
 def exit_status(signum: int) -> int:
@@ -30,11 +39,29 @@ def exit_status(signum: int) -> int:
     return 128 + int(signum)
 
 
-def _raise_for(signum: int, _frame) -> None:
-    _quiet_unraisable()
-    if signum == signal.SIGINT:
-        raise KeyboardInterrupt
-    raise SystemExit(exit_status(signum))
+class _Handlers:
+    """The installed handlers and whether their interrupt was handled."""
+
+    def __init__(self, redeliver: bool) -> None:
+        self.redeliver = redeliver
+        self.pending: int | None = None
+        self.acknowledged = threading.Event()
+
+    def handle(self, signum: int, _frame) -> None:
+        if self.acknowledged.is_set():
+            return                             # the command is ending on the first one
+        _quiet_unraisable()
+        if self.pending is None:
+            self.pending = signum
+            if self.redeliver:
+                threading.Thread(target=self._redeliver, name="skyloop-interrupt", daemon=True).start()
+        if signum == signal.SIGINT:
+            raise KeyboardInterrupt
+        raise SystemExit(exit_status(signum))
+
+    def _redeliver(self) -> None:
+        while not self.acknowledged.wait(REDELIVER_S):
+            os.kill(os.getpid(), self.pending)
 
 
 def _quiet_unraisable() -> None:
@@ -44,16 +71,18 @@ def _quiet_unraisable() -> None:
     sys.unraisablehook = lambda _unraisable: None
 
 
-def install() -> dict[int, object]:
+def install(redeliver: bool = False) -> dict[int, object]:
     """Handlers for :data:`ENDING` as the module docstring says (main thread only; a
-    no-op elsewhere).  Returns the previous handlers, for :func:`restore`."""
+    no-op elsewhere, and where these handlers are already in place).  Returns the
+    previous handlers, for :func:`restore`."""
+    handlers = _Handlers(redeliver)
     saved: dict[int, object] = {}
     for sig in ENDING:
         try:
             old = signal.getsignal(sig)
-            if sig in RESPECT_IGNORED and old == signal.SIG_IGN:
+            if (sig in RESPECT_IGNORED and old == signal.SIG_IGN) or isinstance(getattr(old, "__self__", None), _Handlers):
                 continue
-            saved[sig] = signal.signal(sig, _raise_for)
+            saved[sig] = signal.signal(sig, handlers.handle)
         except (ValueError, OSError):          # not the main thread / not supported here
             pass
     return saved
@@ -62,6 +91,19 @@ def install() -> dict[int, object]:
 def restore(saved: dict[int, object]) -> None:
     for sig, old in saved.items():
         signal.signal(sig, old)
+
+
+def acknowledge() -> None:
+    """The interrupt raised has been handled (the command is ending because of it): stop
+    delivering it again.  Finds the handlers behind any :func:`deferred` in force."""
+    for sig in ENDING:
+        handler = signal.getsignal(sig)
+        while handler is not None:
+            owner = getattr(handler, "__self__", None)
+            if isinstance(owner, _Handlers):
+                owner.acknowledged.set()
+                break
+            handler = getattr(handler, "previous", None)
 
 
 def interrupt_name(exc: BaseException) -> str:
@@ -80,15 +122,17 @@ def deferred(signals: tuple[int, ...] = ENDING):
     the way out, to the handler that was there before.  Main thread only (elsewhere, and
     for a signal that is ignored, nothing changes)."""
     arrived: list[int] = []
-
-    def hold(signum, _frame) -> None:
-        arrived.append(signum)
-
     saved: dict[int, object] = {}
     for sig in signals:
         try:
-            if signal.getsignal(sig) != signal.SIG_IGN:
-                saved[sig] = signal.signal(sig, hold)
+            previous = signal.getsignal(sig)
+            if previous == signal.SIG_IGN:
+                continue
+
+            def hold(signum, _frame) -> None:
+                arrived.append(signum)
+            hold.previous = previous              # for acknowledge()
+            saved[sig] = signal.signal(sig, hold)
         except (ValueError, OSError):
             pass
     try:

@@ -9,6 +9,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -43,14 +44,24 @@ def _start(args: list[str], cwd: Path, background: bool = False) -> tuple[subpro
     return proc, int(proc.stdout.readline())
 
 
-def _interrupt(args: list[str], cwd: Path, at_s: float, sig=signal.SIGINT, background: bool = False):
+def _interrupt(args: list[str], cwd: Path, at_s: float, sig=signal.SIGINT, background: bool = False,
+               after: str | None = None):
+    """Start, wait ``at_s`` (or, with ``after``, until stderr has shown that text), send
+    ``sig``: (exit status, SigIgn mask just before, stdout, stderr)."""
     proc, pid = _start(args, cwd, background)
-    time.sleep(at_s)
+    lines: list[str] = []
+    reader = threading.Thread(target=lambda: lines.extend(iter(proc.stderr.readline, "")), daemon=True)
+    reader.start()
+    deadline = time.monotonic() + (at_s if after is None else 120.0)
+    while time.monotonic() < deadline and (after is None or not any(after in ln for ln in lines)):
+        time.sleep(0.02)
     assert proc.poll() is None, f"ended before the signal: {proc.communicate()}"
     mask = _ignored_mask(pid)
     os.kill(pid, sig)
-    out, err = proc.communicate(timeout=90)
-    return proc.returncode, mask, out, err
+    out = proc.stdout.read()
+    proc.wait(timeout=90)
+    reader.join(timeout=30)
+    return proc.returncode, mask, out, "".join(lines)
 
 
 def _check_logs(cwd: Path, err: str, ended: str) -> list[Path]:
@@ -75,14 +86,14 @@ def test_sigint_at_any_moment_exits_130_without_traceback(command, at_s, tmp_pat
     assert "Traceback" not in err and "Exception ignored" not in err, err
     assert mask & (SIGINT_BIT | SIGQUIT_BIT) == 0
     logs = _check_logs(tmp_path, err, "interrupted: SIGINT")
-    if at_s >= 5.0:                  # flying by then (kernels cached): there is a log
+    if "ready after" in err or "written" in err:            # it was flying: there is a log
         assert len(logs) == 1, err
 
 
 def test_a_background_job_of_a_script_still_stops_on_sigint(tmp_path):
     """`skyloop run &` in a script starts with SIGINT and SIGQUIT ignored (SigIgn); the
     command takes them back, so `kill -INT` ends it like Ctrl-C."""
-    status, mask, _, err = _interrupt(RUN, tmp_path, 4.0, background=True)
+    status, mask, _, err = _interrupt(RUN, tmp_path, 0.0, background=True, after="ready after")
     assert mask & (SIGINT_BIT | SIGQUIT_BIT) == 0
     assert status == 130, err
     assert len(_check_logs(tmp_path, err, "interrupted: SIGINT")) == 1
@@ -90,7 +101,7 @@ def test_a_background_job_of_a_script_still_stops_on_sigint(tmp_path):
 
 @pytest.mark.parametrize("sig", [signal.SIGQUIT, signal.SIGTERM])
 def test_sigquit_and_sigterm_finalise_the_log_too(sig, tmp_path):
-    status, _, _, err = _interrupt(RUN, tmp_path, 4.0, sig=sig)
+    status, _, _, err = _interrupt(RUN, tmp_path, 0.0, sig=sig, after="ready after")
     assert status == 128 + sig, err
     assert "Traceback" not in err
     assert len(_check_logs(tmp_path, err, f"interrupted: {signal.Signals(sig).name}")) == 1

@@ -24,6 +24,7 @@ def test_deferred_holds_a_signal_and_delivers_it_on_the_way_out():
                 signal.raise_signal(signal.SIGINT)          # the first one held is the one delivered
         assert exc.value.code == 128 + signal.SIGTERM
     finally:
+        signals.acknowledge()
         signals.restore(saved)
     assert reached == ["after the signal"]
 
@@ -57,3 +58,33 @@ def test_install_takes_back_inherited_ignored_sigint_and_sigquit_but_not_nohup()
                          timeout=60, preexec_fn=ignore)
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["True", "True", "True"]
+
+
+SWALLOWED = """
+import os, signal, sys, time
+from skyloop import signals
+signals.install(redeliver=True)
+t0 = time.monotonic()
+try:
+    try:
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(1.0)
+    except:                     # what a library's bare except does to a Ctrl-C (pymavlink's import)
+        print("swallowed", flush=True)
+    time.sleep(5.0)             # the command goes on as if nothing happened...
+    print("NOT INTERRUPTED", flush=True)
+except KeyboardInterrupt:
+    signals.acknowledge()
+    print(f"interrupted again after {time.monotonic() - t0:.2f} s", flush=True)
+time.sleep(1.5)                 # acknowledged: no more deliveries
+print("ended quietly", flush=True)
+"""
+
+
+def test_an_interrupt_a_library_swallows_comes_again_until_acknowledged():
+    out = subprocess.run([sys.executable, "-c", SWALLOWED], cwd=ROOT, capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.split("\n")
+    assert lines[0] == "swallowed" and lines[1].startswith("interrupted again after ")
+    assert float(lines[1].split()[-2]) < 2.0 and "NOT INTERRUPTED" not in out.stdout
+    assert lines[2] == "ended quietly"
