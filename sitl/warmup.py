@@ -2,7 +2,7 @@
 
 On a fresh install the first ticks compile the numba kernels: the autopilot's fast loop
 (estimator, controllers, mixer: ~14 s on the 2-core development machine), the physics
-step (~10 s) and the fused tick over both (~1.5 s), one after the other in one process.
+step (~7 s) and the fused tick over both (~1.5 s), one after the other in one process.
 :func:`compile_kernels` forks a worker for each of the first two, which compile them
 into numba's on-disk cache side by side, then the ticks of this process load them from
 there (and compile only the fused tick).  With the kernels already on disk, or in this
@@ -11,7 +11,9 @@ fork): nothing they run reaches this process but the cache files, which numba wr
 atomically.  Two workers only help with a core to spare: on a machine already busy
 (less than ~a core idle over a short sample) the same compiling in parallel costs
 ~20 % more CPU time and ends later (measured at load 5 on 2 cores: 23 s against 20 s
-serially; idle: ~15 s against ~22 s), so then the ticks compile as before.
+serially), so then the ticks compile as before; with a free core the wait is that of the
+longest worker (the fast loop, ~13 s of compiling measured alone) instead of the sum
+(~21 s).
 """
 from __future__ import annotations
 
