@@ -38,3 +38,7 @@ class LogError(SkyloopError, ValueError):
 class SimulationError(SkyloopError, RuntimeError):
     """The simulation was asked for something it cannot do in its present state (e.g.
     reboot the autopilot while it is armed)."""
+
+
+class LinkError(SkyloopError, OSError):
+    """A MAVLink port cannot be opened (taken by another program, not allowed)."""

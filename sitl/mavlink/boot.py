@@ -1,111 +1,134 @@
-"""Boot and reboot as ArduPilot SITL shows them over MAVLink.
+"""The vehicle while it boots: building the simulation and loading (on a first run,
+compiling) its kernels takes from one to some twenty seconds, and a ground station that
+connects meanwhile must see a vehicle that talks, not silence.
 
-MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN (param1 1 or 3, disarmed) is acknowledged ACCEPTED and
-then, as ``GCS_MAVLINK::handle_preflight_reboot`` and a SITL re-exec do: the parameters
-are flushed to storage, the link goes silent (nothing sent, everything received dropped)
-for ``BOOT_DELAY_S`` of simulation time, and the flight controller comes back -- a new
-autopilot built from the saved parameters with the stored mission and fence, STAT_BOOTCNT
-one higher, default stream rates, no GCS heard yet, ``time_boot_ms`` from zero -- with the
-boot texts ("Initialising ArduPilot", the version banner, the frame, "ArduPilot Ready")
-and its heartbeat.  The simulated vehicle goes on where it is.  The recorder notes the
-reboot as a ``reboot`` event in the same log.  Refused while armed: MAV_RESULT_FAILED,
-with no text, as ArduPilot.
+:class:`BootBeacon` runs in a thread from the moment the sockets are open until the loop
+takes over: a HEARTBEAT with ``MAV_STATE_BOOT`` once a second on every link, the
+parameter protocol served from the parameter table (it exists before the simulation),
+and every command (COMMAND_LONG, COMMAND_INT, SET_MODE) answered at once with
+COMMAND_ACK ``MAV_RESULT_TEMPORARILY_REJECTED`` and a STATUSTEXT in ArduPilot's words
+("PreArm: System not initialised" for arming) -- so a client retries instead of
+timing out.  A PARAM_SET is refused (the unchanged value goes back, as for any refused
+value) because the simulation that applies parameters is being built.
 """
 from __future__ import annotations
 
 import logging
+import threading
+import time
+from dataclasses import dataclass, field
 
-from autopilot.copter.airframe import FRAME_CLASS
-from sitl.mavlink.codec import mavlink as M
-from sitl.mavlink.messages import heartbeat
-from sitl.mavlink.mission import fence_regions
+from sitl.mavlink.codec import Encoder, mavlink as M
+from sitl.mavlink.links import LinkSet, Peer
+from sitl.mavlink.params import ParamService, ParamStore, _name
 
 log = logging.getLogger(__name__)
-FIRMWARE = "ArduCopter V4.5.7 (skyloop)"    # THISFIRMWARE + git hash, as AP_FWVersion::fw_string
-BOOT_DELAY_S = 2.0                          # link silent while the flight controller restarts
-FRAME_NAMES = {v: k.upper() for k, v in FRAME_CLASS.items()}   # AP_MotorsMatrix::_get_frame_string
-TYPE_NAMES = {0: "PLUS", 1: "X", 2: "V", 3: "H", 4: "VTAIL", 5: "ATAIL", 10: "Y6B", 11: "Y6F"}
+HEARTBEAT_PERIOD_S = 1.0
+POLL_S = 0.05                             # longest wait for a packet between chores
+BOOT_TEXT = "System not initialised"      # ArduPilot's pre-arm words before the scheduler runs
+COMMAND_MESSAGES = ("COMMAND_LONG", "COMMAND_INT", "SET_MODE")
 
 
-def banner(link) -> list[str]:
-    """GCS_MAVLINK_Copter::send_banner: the firmware string and "Frame: QUAD/X"."""
-    af = link.sim.airframe
-    frame = FRAME_NAMES.get(af.frame_class, "UNKNOWN")
-    return [FIRMWARE, f"Frame: {frame}/{TYPE_NAMES.get(af.frame_type, 'UNKNOWN')}"]
+@dataclass
+class BootIdentity:
+    """What the protocol services need of the vehicle while it has no simulation yet."""
+
+    sysid: int
+    compid: int = 1
+    encoder: Encoder = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.encoder = Encoder(self.sysid, self.compid)
+
+    def for_us(self, msg) -> bool:
+        ts = getattr(msg, "target_system", 0)
+        tc = getattr(msg, "target_component", 0)
+        return ts in (0, self.sysid) and tc in (0, self.compid, M.MAV_COMP_ID_ALL)
 
 
-class RebootSequence:
-    """The reboot of one :class:`sitl.server.SitlServer` (``request`` from the command
-    handler, ``step`` at the top of every service tick)."""
+class BootBeacon:
+    """The booting vehicle on ``links`` (see the module docstring).  ``store``: the
+    parameters to serve (None: parameter requests are not answered); ``mav_type`` a
+    MAV_TYPE number.  :meth:`stop` ends the thread; :attr:`params` then holds parameter
+    lists still being streamed, for the loop's own service to finish."""
 
-    def __init__(self, server) -> None:
-        self.server = server
-        self.pending = False
-        self.until_us: int | None = None
-        self._fence_pending = False
+    def __init__(self, links: LinkSet, sysid: int, mav_type: int, store: ParamStore | None = None) -> None:
+        self.links = links
+        self.identity = BootIdentity(sysid)
+        self.encoder = self.identity.encoder
+        self.mav_type = mav_type
+        self.params = ParamService(self.identity, store, self._text, self.links.broadcast) if store else None
+        self.answered = 0                  # commands answered with TEMPORARILY_REJECTED
+        self._done = threading.Event()
+        self._thread = threading.Thread(target=self._serve, name="skyloop-boot", daemon=True)
 
-    @property
-    def booting(self) -> bool:
-        return self.pending or self.until_us is not None
+    def start(self) -> "BootBeacon":
+        if not self._thread.is_alive() and not self._done.is_set():
+            self._thread.start()
+        return self
 
-    def request(self) -> None:
-        """Reboot after this service tick (the ACK goes out first)."""
-        self.pending = True
+    def stop(self) -> None:
+        self._done.set()
+        if self._thread.is_alive():
+            self._thread.join()
 
-    def count_boot(self) -> None:
-        """AP_Stats at boot: one more boot, saved at once."""
-        srv = self.server
-        table = srv.store.table
-        table.set("STAT_BOOTCNT", min(table["STAT_BOOTCNT"] + 1, table.defs["STAT_BOOTCNT"].max))
-        srv.store.save()
+    # -- the thread ----------------------------------------------------------------------
+    def _serve(self) -> None:
+        next_beat = 0.0
+        while not self._done.is_set():
+            now = time.monotonic()
+            if now >= next_beat:
+                self._heartbeat()
+                next_beat = now + HEARTBEAT_PERIOD_S
+            try:
+                for peer, data in self.links.poll(min(POLL_S, max(0.0, next_beat - now))):
+                    for msg in peer.parser.feed(data):
+                        self._handle(peer, msg)
+                if self.params is not None:
+                    self.params.service()
+            except Exception:                # noqa: BLE001 -- a bad packet must not end the boot
+                log.warning("boot: MAVLink input dropped", exc_info=True)
 
-    def step(self, poll_timeout_s: float = 0.0) -> bool:
-        """Run the reboot; True while the flight controller is down (the caller serves nothing)."""
-        srv = self.server
-        if self.pending:
-            self.pending = False
-            self._restart()
-        if self.until_us is None:
-            self._restore_fence()
-            return False
-        for peer, data in srv.links.poll(poll_timeout_s):     # recorded, then dropped
-            srv.receive(peer, data)
-        if srv.sim.time_us < self.until_us:
-            return True
-        self.until_us = None
-        self._announce()
-        return False
+    def _heartbeat(self) -> None:
+        self.links.broadcast(self.encoder.heartbeat(
+            self.mav_type, M.MAV_AUTOPILOT_ARDUPILOTMEGA, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+            0, M.MAV_STATE_BOOT, 3))
 
-    def _restart(self) -> None:
-        srv = self.server
-        sim = srv.sim
-        if sim.autopilot.armed:                     # armed in the same tick as the request
-            log.warning("reboot cancelled: the vehicle armed")
-            return
-        log.info("reboot at %.2f s", sim.time_s)
-        srv.store.save()                            # AP_Param::flush
-        self.count_boot()
-        sim.reboot_autopilot()
-        sim.rc_released()                           # RC overrides do not survive a reboot
-        srv.inputs.override_time = -1e9
-        srv.inputs.presence.forget()
-        srv.streams.schedules.clear()               # SET_MESSAGE_INTERVAL rates are forgotten
-        srv.params.pending.clear()
-        srv.link.boot_us = sim.time_us              # time_boot_ms starts again
-        self._fence_pending = bool(srv.missions.fence)
-        self.until_us = sim.time_us + int(BOOT_DELAY_S * 1e6)
+    def _text(self, peer: Peer | None, severity: int, text: str) -> None:
+        for data in self.encoder.statustexts(severity, text):
+            if peer is None:
+                self.links.broadcast(data)
+            else:
+                peer.send(data)
 
-    def _restore_fence(self) -> None:
-        """The stored fence back in force once the new autopilot has a home (its regions
-        are NE metres from home)."""
-        srv = self.server
-        ap = srv.sim.autopilot
-        if self._fence_pending and ap.home is not None:
-            self._fence_pending = False
-            ap.failsafe.regions = fence_regions(srv.missions.fence, ap.home)
+    def _handle(self, peer: Peer, msg) -> None:
+        peer.sysid, peer.compid = msg.get_srcSystem(), msg.get_srcComponent()
+        if (peer.sysid, peer.compid) == (self.identity.sysid, self.identity.compid):
+            return                           # our own packets echoed back
+        kind = msg.get_type()
+        if kind in COMMAND_MESSAGES:
+            self._reject(peer, msg)
+        elif kind == "PARAM_SET" and self.params is not None:
+            if self.identity.for_us(msg):
+                name = _name(msg.param_id)
+                self._text(peer, M.MAV_SEVERITY_WARNING, f"Param set failed: {BOOT_TEXT}")
+                if name in self.params.store.index:
+                    peer.send(self.params.value_msg(name))
+        elif self.params is not None:
+            self.params.handle(peer, msg)
 
-    def _announce(self) -> None:
-        srv = self.server
-        for text in ["Initialising ArduPilot", *banner(srv.link), "ArduPilot Ready"]:
-            srv.text(None, M.MAV_SEVERITY_INFO, text)
-        srv.broadcast(heartbeat(srv.link))
+    def _reject(self, peer: Peer, msg) -> None:
+        if msg.get_type() == "SET_MODE":
+            if msg.target_system not in (0, self.identity.sysid):
+                return
+            command = M.MAVLINK_MSG_ID_SET_MODE     # ArduPilot acks SET_MODE with its message id
+        else:
+            if not self.identity.for_us(msg):
+                return
+            command = msg.command
+        arming = command == M.MAV_CMD_COMPONENT_ARM_DISARM and msg.param1 == 1
+        self.answered += 1
+        self._text(peer, M.MAV_SEVERITY_CRITICAL if arming else M.MAV_SEVERITY_WARNING,
+                   f"PreArm: {BOOT_TEXT}" if arming else BOOT_TEXT)
+        peer.send(self.encoder.command_ack(command, M.MAV_RESULT_TEMPORARILY_REJECTED, 0, 0,
+                                           peer.sysid, peer.compid))

@@ -47,7 +47,7 @@ class CommandService:
         self.streams = streams
         self.text = text
         self.send_autopilot_version = send_autopilot_version
-        self.reboot = reboot                 # reboot() after this ACK (sitl.mavlink.boot)
+        self.reboot = reboot                 # reboot() after this ACK (sitl.mavlink.reboot)
         self.table = {
             M.MAV_CMD_COMPONENT_ARM_DISARM: (self.arm_disarm, (0, 1)),
             M.MAV_CMD_DO_SET_MODE: (self.set_mode_cmd, (0, 1)),

@@ -14,7 +14,7 @@ from collections import deque
 from pathlib import Path
 
 from autopilot.params import ParameterTable, ParamDef, read_parm_file
-from sitl.mavlink.boot import banner
+from sitl.mavlink.reboot import banner
 from sitl.mavlink.codec import mavlink as M
 from skyloop.errors import ParameterError
 

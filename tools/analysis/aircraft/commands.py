@@ -150,14 +150,16 @@ def cmd_response(args: argparse.Namespace) -> int:
     if args.json:
         print_json(data.to_dict())
         return 0
+    from tools.analysis.aircraft.plots import SCALES            # the plot's units: deg, deg/s, g
     print(f"{data.vehicle}: {signal.label} at t = {signal.start_s:g} s, {args.duration:g} s "
-          f"simulated; peak perturbations (SI, rad)")
-    print(f"{'output':>8}{'linear':>14}" + (f"{'nonlinear':>14}{'max diff':>12}" if data.nonlinear else ""))
+          f"simulated; peak perturbations in the plot's units (--json: SI, rad)")
+    print(f"{'output':>14}{'linear':>12}" + (f"{'nonlinear':>12}{'max diff':>11}" if data.nonlinear else ""))
     for name, lin in data.linear.items():
-        line = f"{name:>8}{abs(lin).max():14.5g}"
+        label, k = SCALES.get(name, (name, 1.0))
+        line = f"{label:>14}{abs(lin).max() * k:12.4g}"
         if data.nonlinear is not None:
             nl = data.nonlinear[name]
-            line += f"{abs(nl).max():14.5g}{abs(nl - lin).max():12.3g}"
+            line += f"{abs(nl).max() * k:12.4g}{abs(nl - lin).max() * k:11.3g}"
         print(line)
     if args.plot:
         print(f"plot written to {args.plot}")
@@ -169,13 +171,14 @@ def add_sweep_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--vehicle", default="learjet24", help="fixed-wing vehicle name or .toml path")
     p.add_argument("--param", required=True,
                    help="derivative to vary, named as in the data file: "
-                        + " ".join(COEFFICIENT_NAMES) + " (seed 004 sweeps CLa Cma Clb Cnb Cmu Cmq "
-                        "Clp Cnr); a alpha, ad alpha-dot, b beta, de/da/dr surfaces, Cl roll, CL lift")
+                        + " ".join(COEFFICIENT_NAMES) + " (Wilhelm's Learjet 24 report sweeps CLa Cma Clb "
+                        "Cnb Cmu Cmq Clp Cnr); a alpha, ad alpha-dot, b beta, de/da/dr surfaces, Cl roll, CL lift")
     p.add_argument("--range", default="-20%:+20%", dest="range_",
                    help="LO:HI as percentages of the base value (-20%%:+20%%) or absolute values")
     p.add_argument("--steps", type=int, default=11, help="number of values (>= 2)")
     p.add_argument("--method", choices=METHODS, default="nonlinear",
-                   help="nonlinear: re-trim and linearise the model; analytic: seed 004's model")
+                   help="nonlinear: re-trim and linearise the model; analytic: the state-variable "
+                        "model of Wilhelm's Learjet 24 report (README References)")
     p.add_argument("--plot", default=None, metavar="PNG", help="write a plot to this file")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     # let "--range -20%:+20%" through: argparse only treats plain negative numbers
