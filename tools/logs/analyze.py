@@ -166,7 +166,30 @@ def estimator_error(flight: FlightLog) -> dict:
             "vertical_rms_m": _rms(p[:, 2]), "vertical_max_m": float(np.abs(p[:, 2]).max()),
             "velocity_rms_m_s": _rms(np.linalg.norm(v, axis=1)),
             "attitude_rms_deg": {ax: _rms(e[:, i]) for i, ax in enumerate(("roll", "pitch", "yaw"))},
-            "attitude_max_deg": {ax: float(np.abs(e[:, i]).max()) for i, ax in enumerate(("roll", "pitch", "yaw"))}}
+            "attitude_max_deg": {ax: float(np.abs(e[:, i]).max()) for i, ax in enumerate(("roll", "pitch", "yaw"))},
+            **filter_health(est[ok])}
+
+
+TEST_RATIO_NAMES = ("velocity", "position", "height", "compass", "airspeed")   # EKF_STATUS_REPORT order
+
+
+def filter_health(est: np.ndarray) -> dict:
+    """What the navigation filter said about itself while it had a fix: innovation rms
+    (GPS velocity NED, GPS position NE, baro height), the square-rooted test ratios of
+    EKF_STATUS_REPORT (1 = at the gate: p95, max and the share of samples above 0.5 --
+    MAVProxy/QGC colour a bar amber from there), and the last wind estimate."""
+    if not len(est) or "test_ratios" not in est.dtype.names:
+        return {}
+    ratios = est["test_ratios"]
+    wind = est["wind_ne_m_s"][-1]
+    return {"innovation_rms": {
+                "velocity_m_s": _rms(np.linalg.norm(est["innovation_vel_ned_m_s"], axis=1)),
+                "position_m": _rms(np.linalg.norm(est["innovation_pos_ne_m"], axis=1)),
+                "height_m": _rms(est["innovation_height_m"].ravel())},
+            "test_ratio": {name: {"p95": float(np.percentile(ratios[:, i], 95)), "max": float(ratios[:, i].max()),
+                                  "above_half_pct": float(100.0 * np.mean(ratios[:, i] > 0.5))}
+                           for i, name in enumerate(TEST_RATIO_NAMES)},
+            "wind_estimate_m_s": {"north": float(wind[0]), "east": float(wind[1])}}
 
 
 def battery(flight: FlightLog) -> dict:
@@ -220,6 +243,11 @@ def format_analysis(a: dict) -> str:
         lines.append(f"  estimator: horizontal rms {e['horizontal_rms_m']:.2f} m (max {e['horizontal_max_m']:.2f}), "
                      f"vertical rms {e['vertical_rms_m']:.2f} m, velocity rms {e['velocity_rms_m_s']:.3f} m/s, "
                      f"attitude rms roll {att['roll']:.2f} pitch {att['pitch']:.2f} yaw {att['yaw']:.2f} deg")
+        if "test_ratio" in e:
+            inn, tr = e["innovation_rms"], e["test_ratio"]
+            ratios = ", ".join(f"{k} {v['p95']:.2f}/{v['max']:.2f}" for k, v in tr.items() if k != "airspeed")
+            lines.append(f"  filter: innovation rms velocity {inn['velocity_m_s']:.3f} m/s, position "
+                         f"{inn['position_m']:.2f} m, height {inn['height_m']:.2f} m; test ratios p95/max {ratios}")
     lines += format_survey(a.get("photos", {}))
     b = a["battery"]
     if b:

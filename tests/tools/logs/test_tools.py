@@ -97,6 +97,19 @@ def test_analyze_tracking_per_mission_leg(capsys, square_log):
     assert "leg to item 3" in text and "battery: used" in text
 
 
+def test_analyze_reports_the_filters_innovations_and_test_ratios(capsys, square_log):
+    """A calm square: the GPS and baro innovations are small but not zero (noise), and
+    no test ratio reaches its gate (sqrt ratio 1) -- what EKF_STATUS_REPORT showed."""
+    code, out, _ = cli(capsys, "analyze", str(square_log), "--json")
+    e = json.loads(out)["estimator"]
+    inn, tr = e["innovation_rms"], e["test_ratio"]
+    assert 0.005 < inn["velocity_m_s"] < 0.5 and 0.01 < inn["position_m"] < 1.5 and 0.01 < inn["height_m"] < 1.0
+    for name in ("velocity", "position", "height", "compass"):
+        assert 0.0 < tr[name]["p95"] <= tr[name]["max"] < 1.0, (name, tr[name])
+    code, text, _ = cli(capsys, "analyze", str(square_log))
+    assert "filter: innovation rms velocity" in text and "test ratios p95/max velocity" in text
+
+
 def _foreign_mcap(path):
     with open(path, "wb") as fh:
         w = Writer(fh)
