@@ -37,7 +37,7 @@ from sitl import argtypes
 from sitl.estimate_errors import EstimateErrors
 from sitl.mavlink.mission import fence_regions
 from sitl.missionfile import load_plan, save_mission
-from sitl.simulation import SimConfig, Simulation
+from sitl.simulation import SimConfig, Simulation, flyable_spec
 from sitl.warmup import FIRST_RUN_S, compile_kernels, kernels_cold
 from skyloop.errors import MissionError, SkyloopError
 from vehicles import GeoPoint, WindSpec
@@ -198,7 +198,9 @@ def fly(items: list[MissionItem], config: SimConfig, timeout_s: float = 900.0,
             if ev.kind == EventKind.ITEM_REACHED and ev.data.get("seq") in by_seq:
                 rep = by_seq[ev.data["seq"]]
                 rep.passes += 1
-                if not rep.reached:
+                # ArduCopter says "Reached command #N" for do/condition commands too (its
+                # verify_command completes them); they stay n/a: not places to reach
+                if rep.reached is False:
                     rep.reached, rep.time_s = True, round(ev.time_s, 2)
                 if rep.command == NAV_LAND and rep.target_ned is not None:
                     landing_target = rep.target_ned
@@ -339,6 +341,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
     config = SimConfig(vehicle=args.vehicle, seed=args.seed,
                        wind=WindSpec(speed, direction, turbulence_w20_m_s=w20), params=params)
     fail = _parse_fail(args.fail_motor) if args.fail_motor else None
+    flyable_spec(args.vehicle)              # a bad vehicle is said first, not after a compile notice
     if kernels_cold():
         print(f"skyloop fly: compiling the numba kernels (first run, ~{FIRST_RUN_S} s on 2 cores; cached "
               f"afterwards)...", file=sys.stderr, flush=True)

@@ -15,6 +15,7 @@ from sitl.mavlink.links import bind_address
 from sitl.mavlink.signing_key import passphrase_key, read_key_file
 from sitl.server import (API_PORT, GCS_PORT, TCP_PORT, UDP_IN_PORT, ServerConfig, SitlServer,
                          lateness_percentiles, parse_out)
+from sitl.simulation import flyable_spec
 from sitl.warmup import FIRST_RUN_S, kernels_cold
 from skyloop import signals
 from skyloop.errors import LogError, SkyloopError
@@ -161,6 +162,7 @@ def exposure_warning(bind: str, signing: bool) -> str:
 
 def cmd_run(args: argparse.Namespace) -> int:
     cfg = config_from_args(args)
+    flyable_spec(cfg.vehicle)             # a bad vehicle is the first (and only) thing said
     cold = kernels_cold()
     if cold:
         print(f"skyloop: compiling the numba kernels (first run, ~{FIRST_RUN_S} s on 2 cores; cached "

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from sitl.mavlink.codec import Encoder, mavlink as M
 from sitl.mavlink.links import LinkSet, Peer
 from sitl.mavlink.params import ParamService, ParamStore, _name
+from sitl.mavlink.reboot import FIRMWARE
 
 log = logging.getLogger(__name__)
 HEARTBEAT_PERIOD_S = 1.0
@@ -57,7 +58,8 @@ class BootBeacon:
         self.identity = BootIdentity(sysid)
         self.encoder = self.identity.encoder
         self.mav_type = mav_type
-        self.params = ParamService(self.identity, store, self._text, self.links.broadcast) if store else None
+        self.params = (ParamService(self.identity, store, self._text, self.links.broadcast,
+                                    banner_texts=lambda: [FIRMWARE]) if store else None)
         self.answered = 0                  # commands answered with TEMPORARILY_REJECTED
         self._done = threading.Event()
         self._thread = threading.Thread(target=self._serve, name="skyloop-boot", daemon=True)

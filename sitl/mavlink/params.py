@@ -91,8 +91,11 @@ class ParamStore:
 
 
 class ParamService:
-    def __init__(self, link, store: ParamStore, text, broadcast) -> None:
+    def __init__(self, link, store: ParamStore, text, broadcast, banner_texts=None) -> None:
+        """``banner_texts()``: the lines a PARAM_REQUEST_LIST is answered with first (default
+        :func:`sitl.mavlink.reboot.banner` of the link's vehicle)."""
         self.link = link
+        self.banner_texts = banner_texts if banner_texts is not None else (lambda: banner(link))
         self.store = store
         self.text = text                     # text(peer, severity, message) -> STATUSTEXT
         self.broadcast = broadcast           # broadcast(bytes) -> every peer
@@ -107,7 +110,7 @@ class ParamService:
         kind = msg.get_type()
         if kind == "PARAM_REQUEST_LIST":
             if self.link.for_us(msg):
-                for text in banner(self.link):      # as ArduPilot: "a convenient way to get extra information"
+                for text in self.banner_texts():     # as ArduPilot: "a convenient way to get extra information"
                     self.text(peer, M.MAV_SEVERITY_INFO, text)
                 self.pending[peer] = deque(self.store.names)
             return True

@@ -61,8 +61,11 @@ def test_one_mode_is_one_colour_and_a_short_mode_has_no_label_on_its_bar(guided_
     bars, colour = mode_bars(segments)
     assert [b[2] for b in bars[0]] == ["STABILIZE", "GUIDED", "LAND"]
     assert len(set(colour.values())) == len(colour) and "C3" not in colour.values()   # red is "armed"
-    labelled = {b[2]: b[3] for b in bars[0]}
-    assert labelled == {"STABILIZE": False, "GUIDED": True, "LAND": True}
+    assert all(b[3] for b in bars[0])           # each of these runs for seconds: all labelled
+    # a mode of a second in a 100 s strip has no room for its name; the long ones do
+    strip = [[(0.0, 40.0, "STABILIZE", False), (40.0, 41.0, "GUIDED", True), (41.0, 100.0, "LAND", True)]]
+    labelled = {b[2]: b[3] for b in mode_bars(strip)[0][0]}
+    assert labelled == {"STABILIZE": True, "GUIDED": False, "LAND": True}
 
 
 def test_track_title_mentions_a_mission_only_with_one(guided_log, square_log):
