@@ -181,6 +181,8 @@ PARAMS: tuple[ParamDef, ...] = tuple([
     # --- navigation ---
     _p("WPNAV_SPEED", 1000, 20, 2000, "cm/s", "waypoint horizontal speed"),
     _p("WPNAV_SPEED_UP", 250, 10, 1000, "cm/s", "waypoint climb speed"),
+    _p("TKOFF_SLEW_TIME", 2.0, 0.25, 5.0, "s", "takeoff throttle slew: time from zero to full throttle on the ground"),
+    _p("TKOFF_THR_MAX", 0.9, 0.0, 1.0, "", "takeoff throttle limit on the ground (liftoff by 0.9 at the latest)"),
     _p("WPNAV_SPEED_DN", 150, 10, 500, "cm/s", "waypoint descent speed"),
     _p("WPNAV_ACCEL", 250, 50, 500, "cm/s/s", "waypoint horizontal acceleration"),
     _p("WPNAV_RADIUS", 200, 5, 1000, "cm", "default waypoint acceptance radius"),

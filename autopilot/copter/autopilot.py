@@ -468,13 +468,26 @@ class Autopilot:
         return Result.accept()
 
     # ------------------------------------------------------------------ landing
-    def start_flying(self) -> None:
-        """Motors to full range: the mode wants to leave the ground."""
+    def start_flying(self, ramp: bool = False) -> None:
+        """Motors to full range: the mode wants to leave the ground.  ``ramp``: it stays
+        landed until :class:`autopilot.copter.modes.liftoff.LiftoffRamp` sees it move
+        (auto takeoff); otherwise it counts as flying at once (a pilot's throttle)."""
         self.sp[SP_SPOOL] = SPOOL_THROTTLE_UNLIMITED
+        if not ramp:
+            self.lifted_off()
+
+    def lifted_off(self) -> None:
+        """The vehicle has left the ground (ArduCopter set_land_complete(false))."""
         if self.landed:
             self.landed = False
             self._landed_since_s = None
             self.emit(EventKind.TAKEOFF, "takeoff", Severity.DEBUG)     # logged; ArduPilot says nothing
+
+    @property
+    def accel_ef_filtered(self) -> np.ndarray:
+        """The estimate's earth-frame (NED) acceleration, 1 Hz low-pass, m/s^2 (the land
+        detector's)."""
+        return self._acc_ef.copy()
 
     def ground_idle(self) -> None:
         self.sp[SP_SPOOL] = SPOOL_GROUND_IDLE

@@ -89,7 +89,7 @@ def test_truth_mode_estimate_is_the_simulators_state():
     assert ap.attitude_ok and ap.position_ok
     assert ap.set_mode(Mode.GUIDED).ok and ap.arm().ok and ap.takeoff(10.0).ok
     worst = 0.0
-    for k in range(int(12.0 / (sim.ap_period_us * 1e-6))):
+    for k in range(int(15.0 / (sim.ap_period_us * 1e-6))):   # takeoff (ground ramp, climb) and settling
         sim.tick()
         ac = sim.aircraft
         dq = min(np.abs(ap.quaternion - ac.quaternion).max(), np.abs(ap.quaternion + ac.quaternion).max())

@@ -19,6 +19,7 @@ from autopilot.mission import commands as C
 from autopilot.copter.circle import CirclePath
 from autopilot.copter.modes.guided import Guided
 from autopilot.copter.modes.landing import Lander
+from autopilot.copter.modes.liftoff import LiftoffRamp
 from autopilot.copter.modes.nav_base import Carry, Nav
 from autopilot.copter.modes.payload_place import PayloadPlace
 from autopilot.copter.modes.rtl_land import RTL
@@ -38,13 +39,22 @@ class Takeoff(Nav):
 
     def start(self) -> None:
         ap, it = self.ap, self.item
-        here = ap.position_ned
-        alt_d = ap.home_ned[2] - it.z if it.relative_alt else -(it.z - ap.origin.alt_m)
-        self.seg = self.mode.make_leg(here, np.array([here[0], here[1], min(alt_d, here[2])]))
+        self._alt_d = ap.home_ned[2] - it.z if it.relative_alt else -(it.z - ap.origin.alt_m)
+        self._climb_from_here()
         self.mode.yaw.hold()
-        ap.start_flying()
+        self._ramp = LiftoffRamp(ap) if ap.landed else None
+        ap.start_flying(ramp=self._ramp is not None)
+
+    def _climb_from_here(self) -> None:
+        here = self.ap.position_ned
+        self.seg = self.mode.make_leg(here, np.array([here[0], here[1], min(self._alt_d, here[2])]))
 
     def update(self, dt: float) -> bool:
+        if self._ramp is not None:
+            if not self._ramp.update(dt):
+                return False
+            self._ramp = None
+            self._climb_from_here()              # the climb starts where the vehicle left the ground
         self.mode.nav_limits(self.mode.speed_xy())
         self.mode.fly_segment(self.seg, dt)
         return self.seg.done and self.ap.position_ned[2] <= self.seg.dest[2] + TAKEOFF_DONE_M

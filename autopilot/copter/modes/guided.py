@@ -8,6 +8,7 @@ import numpy as np
 
 from autopilot.copter.fence import destination_within
 from autopilot.copter.modes.base import FlightMode, Mode
+from autopilot.copter.modes.liftoff import LiftoffRamp
 from autopilot.copter.navigation import Leg
 from autopilot.io import EventKind, Severity
 
@@ -40,17 +41,22 @@ class Guided(FlightMode):
         self._att_q = np.array([1.0, 0.0, 0.0, 0.0])
         self._att_climb = 0.0
         self._takeoff_alt_d = 0.0
+        self._ramp: LiftoffRamp | None = None
 
     # -- commands ------------------------------------------------------------
     def start_takeoff(self, alt_m: float) -> None:
         ap = self.ap
-        self._hold = ap.position_ned
         self._takeoff_alt_d = ap.home_ned[2] - alt_m
-        self.leg = self.make_leg(self._hold, np.array([self._hold[0], self._hold[1], self._takeoff_alt_d]))
         self.sub = Sub.TAKEOFF
         self._yaw = ap.euler[2]
-        ap.start_flying()
+        self._ramp = LiftoffRamp(ap) if ap.landed else None
+        self._climb_from_here()
+        ap.start_flying(ramp=self._ramp is not None)
         ap.text(f"Takeoff to {alt_m:.1f} m")
+
+    def _climb_from_here(self) -> None:
+        self._hold = self.ap.position_ned
+        self.leg = self.make_leg(self._hold, np.array([self._hold[0], self._hold[1], self._takeoff_alt_d]))
 
     def _within_fence(self, pos_ned) -> bool:
         """ModeGuided::set_destination's fence check: a target outside an enabled fence is
@@ -127,6 +133,11 @@ class Guided(FlightMode):
             ap.ground_idle()
             self._hold = ap.position_ned
             return
+        if self.sub == Sub.TAKEOFF and self._ramp is not None:
+            if not self._ramp.update(dt):
+                return
+            self._ramp = None
+            self._climb_from_here()          # the climb starts where the vehicle left the ground
         self.nav_limits(self._speed_xy)
         if self.sub in (Sub.TAKEOFF, Sub.POSITION) and self.leg is not None:
             face = self._yaw is None and self._yaw_rate == 0.0 and self.sub == Sub.POSITION
