@@ -116,9 +116,24 @@ def _hold_end(t: np.ndarray, cmd: np.ndarray, active: np.ndarray, j: int, window
     return k
 
 
+def home_height_offset_m(flight: FlightLog) -> float:
+    """The estimate's height error (estimate - truth, down, m) at arming: the EKF origin's
+    height is one GPS fix's (EKF3 sets it so), so the whole estimate can sit a few tenths
+    of a metre off the true altitude; a mission's altitudes are relative to home, where
+    the vehicle armed, and that offset is no tracking error.  0 when unknown."""
+    status, est = flight.table("/autopilot/status"), flight.table("/estimator")
+    if not len(status) or not len(est) or not (status["armed"] > 0).any():
+        return 0.0
+    t_arm = status["t_us"][np.argmax(status["armed"] > 0)]
+    err = est["position_error_ned_m"][:, 2]
+    ok = np.isfinite(err) & (est["t_us"] <= t_arm)
+    return float(err[ok][-1]) if ok.any() else 0.0
+
+
 def tracking_per_leg(flight: FlightLog) -> list[dict]:
     """Position-controller tracking error (truth vs its target) per mission leg (the
-    spans between MISSION_CURRENT changes while in AUTO)."""
+    spans between MISSION_CURRENT changes while in AUTO); the altitude relative to home
+    (see :func:`home_height_offset_m`)."""
     s = series(flight)
     events = [e for e in flight.json("/events") if e.get("kind") == "mission_current"]
     status = flight.table("/autopilot/status")
@@ -131,6 +146,7 @@ def tracking_per_leg(flight: FlightLog) -> list[dict]:
     pos_mode = s.sp["h_mode"][:n] == 2
     alt_mode = s.sp["v_mode"][:n] == V_ALTITUDE          # the altitude target is live only then
     legs = []
+    offset = home_height_offset_m(flight)
     bounds = [e["t_us"] for e in events] + [int(t_us[-1]) + 1]
     for e, a, b in zip(events, bounds[:-1], bounds[1:]):
         sel = (t_us >= a) & (t_us < b) & auto & pos_mode
@@ -138,7 +154,7 @@ def tracking_per_leg(flight: FlightLog) -> list[dict]:
             continue
         horiz = np.hypot(*(pos[sel, 0:2] - tgt[sel, 0:2]).T)
         alt_sel = sel & alt_mode
-        vert = np.abs(pos[alt_sel, 2] - tgt[alt_sel, 2]) if alt_sel.any() else np.zeros(1)
+        vert = np.abs(pos[alt_sel, 2] + offset - tgt[alt_sel, 2]) if alt_sel.any() else np.zeros(1)
         legs.append({"seq": e.get("data", {}).get("seq"), "start_s": round((a - s.t0_us) * 1e-6, 2),
                      "duration_s": round(float(sel.sum()) * 0.01, 2),
                      "horizontal_rms_m": _rms(horiz), "horizontal_max_m": float(horiz.max()),

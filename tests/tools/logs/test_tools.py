@@ -170,3 +170,17 @@ def test_fly_that_never_starts_leaves_no_log(capsys, tmp_path, monkeypatch):
     code, out, err = cli(capsys, "fly", "--vehicle", "no-such-frame", "--mission", str(SQUARE))
     assert code == 2 and "unknown vehicle" in err
     assert not list(tmp_path.rglob("*.mcap"))
+
+
+def test_leg_altitude_is_tracked_relative_to_home_not_to_the_gps_datum(capsys, square_log):
+    """The EKF origin's height is one GPS fix's (EKF3), so the estimate sits off the true
+    altitude by that fix's vertical error (seed 5: ~0.18 m) from before takeoff on -- the
+    new user's 'height bias on the ground'.  The mission flies heights above home, so the
+    legs' altitude error leaves that offset out and shows the controller's tracking."""
+    from tools.logs.analyze import home_height_offset_m
+    offset = home_height_offset_m(FlightLog(square_log))
+    assert 0.1 < abs(offset) < 1.0
+    code, out, _ = cli(capsys, "analyze", str(square_log), "--json")
+    legs = {leg["seq"]: leg for leg in json.loads(out)["tracking"]}
+    for seq in (3, 4, 5):                                     # the level legs of the square
+        assert legs[seq]["altitude_rms_m"] < 0.15, legs[seq]
