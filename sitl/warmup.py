@@ -30,7 +30,7 @@ from skyloop.kernel_cache import on_disk
 from vehicles.multirotor import multirotor_step_nb
 
 log = logging.getLogger(__name__)
-FIRST_RUN_S = 20              # a cold start's compiling on the 2-core development machine (README)
+FIRST_RUN_S = 60              # a cold start's compiling on the 2-core development machine (README)
 SAMPLE_S = 0.2                # how long the machine's idle time is sampled before deciding
 SPARE_CORES = 0.9             # free cores (idle + niced time) needed to compile in parallel
 KERNELS = (fast_loop_nb, multirotor_step_nb, tick_nb)
