@@ -65,7 +65,7 @@ class ItemReport:
     target_ned: np.ndarray | None
     radius_m: float
     reached: bool | None = False          # None: a do/condition command, nothing to reach
-    time_s: float | None = None           # the first time it was reached
+    time_s: float | None = None           # the first time it was reached (a do command: ran)
     closest_m: float = math.inf
     passes: int = 0                       # times reached (a DO_JUMP loop repeats items)
 
@@ -202,6 +202,8 @@ def fly(items: list[MissionItem], config: SimConfig, timeout_s: float = 900.0,
                 # verify_command completes them); they stay n/a: not places to reach
                 if rep.reached is False:
                     rep.reached, rep.time_s = True, round(ev.time_s, 2)
+                elif rep.reached is None and rep.passes == 1:
+                    rep.time_s = round(ev.time_s, 2)      # when a do command first ran
                 if rep.command == NAV_LAND and rep.target_ned is not None:
                     landing_target = rep.target_ned
             elif ev.kind == EventKind.MISSION_DONE:

@@ -38,7 +38,7 @@ def regular_spacings(plan, report, photos) -> tuple[float, np.ndarray]:
     triggers = [it for it in plan.mission if it.command == C.DO_SET_CAM_TRIGG_DIST]
     distance = max(it.param1 for it in triggers)
     immediate = {it.seq for it in triggers if it.param3 == 1}
-    at_once = [r.time_s for r in report.items if r.seq in immediate and r.reached]
+    at_once = [r.time_s for r in report.items if r.seq in immediate and r.passes]
     pos = [np.array(p.true_position_ned_m) for p in photos]
     out = []
     for a, b, pb in zip(pos, pos[1:], photos[1:]):
@@ -56,8 +56,12 @@ CASES = [(SURVEY, 1, 0.0), (SURVEY, 2, 0.0), (SURVEY, 3, 0.0), (SURVEY, 4, 3.0),
 def test_plan_flown_every_item_executed_and_photos_one_trigger_distance_apart(path, seed, wind):
     plan, report, photos = fly_plan(path, seed, wind)
     assert report.exit is Exit.COMPLETED, report.to_dict()
-    unreached = [(r.seq, r.name) for r in report.items if not r.reached]
+    # every item executed: each place reached, each do/condition command (n/a in the
+    # report: nothing to reach) run -- ArduCopter says "Reached command #N" for those too
+    unreached = [(r.seq, r.name) for r in report.items if r.reached is False]
     assert unreached == [], unreached
+    not_run = [(r.seq, r.name) for r in report.items if r.reached is None and r.passes < 1]
+    assert not_run == [], not_run
     distance, spacing = regular_spacings(plan, report, photos)
     assert len(spacing) >= 25
     assert np.all(np.abs(spacing / distance - 1.0) <= 0.10), (distance, spacing.min(), spacing.max())
