@@ -16,8 +16,11 @@ times real time two kinds of ground station talk to the vehicle:
 
 Which kind a peer is follows from its own cadence: paced on simulation time when each of
 its last ``RECENT_INTERVALS`` heartbeat intervals was at most FS_GCS_TIMEOUT of simulation
-time (one short interval -- two heartbeats read in one poll after a stall -- does not make
-a wall-clock GCS look sim-paced); a peer with no interval yet counts as wall-paced.  The
+time; a peer with no interval yet counts as wall-paced.  Heartbeats that queued up while
+the loop stalled (a busy machine) and are read in one poll are one interval of ~0: it
+says nothing of the pace and is not counted -- counted, the first two heartbeats of a
+wall-clock GCS read together made it look sim-paced, and at ``max`` its next second of
+wall time was a failsafe.  The
 silence goes to the autopilot as the simulation time its GCS was last heard
 (:meth:`Autopilot.gcs_heartbeat`), so the failsafe itself stays ArduPilot's rule on one
 clock and nothing is counted twice.
@@ -28,6 +31,7 @@ from collections import deque
 from dataclasses import dataclass, field
 
 RECENT_INTERVALS = 4
+SAME_POLL_S = 0.05                # shorter intervals: read in the same (or the next) poll
 
 
 @dataclass
@@ -52,7 +56,9 @@ class GcsPresence:
         if heard is None:
             self.peers[peer] = _Heard(now_sim, now_wall)
         else:
-            heard.intervals_s.append(now_sim - heard.sim_s)
+            interval = now_sim - heard.sim_s
+            if interval >= SAME_POLL_S:       # heartbeats queued over a stall, read at once, say nothing of the pace
+                heard.intervals_s.append(interval)
             heard.sim_s, heard.wall_s = now_sim, now_wall
         ap.gcs_heartbeat()
 

@@ -81,3 +81,19 @@ def test_wall_paced_gcs_is_never_lost_while_it_beats_and_lost_on_the_wall_clock(
     run_at(h, 3 * TIMEOUT_S * speedup, speedup, until=rtl)
     assert rtl(h)
     assert TIMEOUT_S <= h.now - wall_last <= TIMEOUT_S + 0.05 / speedup + 1e-6
+
+
+def test_a_wall_clock_gcs_whose_first_heartbeats_arrive_together_is_not_lost():
+    """A busy machine stalls the loop: a wall-clock GCS's first two heartbeats are read in
+    the same poll (an interval of 0 simulated seconds).  That says nothing of its pace --
+    it is still counted on the wall clock, and its next heartbeat a wall second (at max
+    speed: many simulated seconds) later is on time, not a failsafe."""
+    h = gcs_harness()
+    beat(h)
+    beat(h)                                   # read together with the first
+    run_at(h, 30.0, 30.0)                     # a wall second at 30x real time
+    for _ in range(5):
+        beat(h)
+        run_at(h, 20.0, 20.0)                 # 1 Hz of wall time at 20x: 20 simulated s apart
+        assert h.ap.mode == Mode.GUIDED, h.texts()
+    assert not any("GCS" in t for t in h.texts())
