@@ -42,6 +42,7 @@ from sitl.simulation import SimConfig, Simulation, flyable_spec
 from autopilot.params import ParameterTable
 from skyloop.errors import LinkError
 from vehicles import DEFAULT_HOME, GeoPoint, WindSpec
+from vehicles.geodesy import ned_to_geodetic
 
 log = logging.getLogger(__name__)
 SERVICE_TICKS = 4                       # links and telemetry at 100 Hz of simulation time
@@ -361,6 +362,11 @@ class SitlServer:
                 compile_kernels(self.sim)
                 for _ in range(2 * SERVICE_TICKS * 2):  # a split tick, fused ticks, a slow update
                     self.sim.tick()
+                # what the services first call once the filter has a position (~30 s in:
+                # the origin and home in geodetic terms, the true velocity): compiled
+                # now, while the beacon answers -- not as seconds of silence then
+                ned_to_geodetic(self.sim.config.home, 0.0, 0.0, 0.0)
+                _ = self.sim.aircraft.velocity_ned
         finally:
             beacon.stop()
             self._beacon = None

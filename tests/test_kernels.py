@@ -43,3 +43,40 @@ def test_no_kernel_is_specialised_on_a_literal_argument():
     found = json.loads(out.stdout.strip().splitlines()[-1])
     assert len(found) > 50, "the scenario should have compiled the simulator's kernels"
     assert not {k: v for k, v in found.items() if v}
+
+
+AFTER_WARM_UP = r'''
+import json, sys
+from sitl.server import ServerConfig, SitlServer
+
+def signatures():
+    out = {}
+    for name, module in list(sys.modules.items()):
+        if name.split(".")[0] not in ("autopilot", "vehicles", "sitl", "skyloop"):
+            continue
+        for attr in vars(module).values():
+            py_func = getattr(attr, "py_func", None)
+            if py_func is not None and hasattr(attr, "signatures") and py_func.__module__ == name:
+                out[f"{name}.{py_func.__qualname__}"] = len(attr.signatures)
+    return out
+
+server = SitlServer(ServerConfig(default_outs=False, udp_in_port=0, tcp_port=0, speedup=0.0))
+server.warm_up()
+before = signatures()
+for _ in range(int(45.0 / 0.0025)):
+    server.step()
+after = signatures()
+server.close()
+print(json.dumps(sorted(k for k in after if after[k] > before.get(k, 0))))
+'''
+
+
+def test_nothing_compiles_after_the_boot_beacon_stops(tmp_path):
+    """Every kernel the loop and its services call in the first 45 s -- past the filter's
+    alignment, when the origin and home get geodetic positions -- is compiled during the
+    warm-up, under the boot beacon: a kernel compiled later is seconds without an answer
+    on a first run (the boot test saw 2-4 commands go unanswered)."""
+    out = subprocess.run([sys.executable, "-c", AFTER_WARM_UP], capture_output=True, text=True, timeout=600,
+                         cwd=tmp_path)            # the server keeps its parameters in the working directory
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert json.loads(out.stdout.strip().splitlines()[-1]) == []
