@@ -10,7 +10,21 @@ import json
 import subprocess
 import sys
 
-SCENARIO = r'''
+KERNELS = r'''
+import sys
+
+def kernels(packages=("autopilot", "vehicles", "sitl", "tools", "skyloop")):
+    """(qualified name, numba dispatcher) of every kernel the loaded project modules define."""
+    for name, module in list(sys.modules.items()):
+        if name.split(".")[0] not in packages:
+            continue
+        for attr in vars(module).values():
+            py_func = getattr(attr, "py_func", None)
+            if py_func is not None and hasattr(attr, "signatures") and py_func.__module__ == name:
+                yield f"{name}.{py_func.__qualname__}", attr
+'''
+
+SCENARIO = KERNELS + r'''
 import json, re, sys, tempfile, pathlib
 from sitl.fly import fly
 from sitl.missionfile import load_mission
@@ -23,16 +37,9 @@ path = pathlib.Path(tempfile.mkdtemp()) / "k.mcap"
 with Recorder.to_file(path, telemetry=True, background=False) as rec:
     fly(load_mission(SQUARE), SimConfig(vehicle="hexa-x", seed=1), timeout_s=45.0, recorder=rec)
 log = FlightLog(path)
-log.table("/truth"); log.table("/estimate")
-found = {}
-for name, module in list(sys.modules.items()):
-    if name.split(".")[0] not in ("autopilot", "vehicles", "sitl", "tools"):
-        continue
-    for attr in vars(module).values():
-        py_func = getattr(attr, "py_func", None)
-        if py_func is not None and hasattr(attr, "signatures") and py_func.__module__ == name:
-            bad = [str(s) for s in attr.signatures if re.search(r"Literal\[|omitted\(", str(s))]
-            found[f"{name}.{py_func.__qualname__}"] = bad
+log.table("/truth"); log.table("/estimator")
+found = {name: [str(s) for s in k.signatures if re.search(r"Literal\[|omitted\(", str(s))]
+         for name, k in kernels()}
 print(json.dumps(found))
 '''
 
@@ -45,20 +52,12 @@ def test_no_kernel_is_specialised_on_a_literal_argument():
     assert not {k: v for k, v in found.items() if v}
 
 
-AFTER_WARM_UP = r'''
-import json, sys
+AFTER_WARM_UP = KERNELS + r'''
+import json
 from sitl.server import ServerConfig, SitlServer
 
 def signatures():
-    out = {}
-    for name, module in list(sys.modules.items()):
-        if name.split(".")[0] not in ("autopilot", "vehicles", "sitl", "skyloop"):
-            continue
-        for attr in vars(module).values():
-            py_func = getattr(attr, "py_func", None)
-            if py_func is not None and hasattr(attr, "signatures") and py_func.__module__ == name:
-                out[f"{name}.{py_func.__qualname__}"] = len(attr.signatures)
-    return out
+    return {name: len(k.signatures) for name, k in kernels()}
 
 server = SitlServer(ServerConfig(default_outs=False, udp_in_port=0, tcp_port=0, speedup=0.0))
 server.warm_up()
