@@ -13,7 +13,7 @@ import os
 import signal
 import sys
 
-from skyloop import __version__, signals
+from skyloop import signals
 from skyloop.errors import SkyloopError
 
 # subcommand -> (handler "module:function", adder "module:function" or None, help)
@@ -64,13 +64,26 @@ class Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n(`{self.prog} --help` lists the options)\n")
 
 
+class _Version(argparse.Action):
+    """--version, with the version read only when asked for (see skyloop.__getattr__)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS,
+                 help="show the version and exit") -> None:
+        super().__init__(option_strings, dest, nargs=0, default=default, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        import skyloop
+        print(f"skyloop {skyloop.__version__}")         # on stdout, as argparse's own version action
+        parser.exit()
+
+
 def build_parser(only: str | None = "*") -> argparse.ArgumentParser:
     """The argument parser; ``only``: build the arguments of that command alone ("*" all,
     None none) -- each command's module is imported to add them, and importing all of
     them (python-control, scipy.signal, matplotlib...) would cost `skyloop run` a second."""
     parser = Parser(
         prog="skyloop", description="MAVLink SITL flight simulator and flight-dynamics toolkit")
-    parser.add_argument("--version", action="version", version=f"skyloop {__version__}")
+    parser.add_argument("--version", action=_Version)
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, (_, adder, help_text) in COMMANDS.items():
