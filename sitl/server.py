@@ -42,7 +42,7 @@ from sitl.simulation import SimConfig, Simulation, flyable_spec
 from autopilot.params import ParameterTable
 from skyloop.errors import LinkError
 from vehicles import DEFAULT_HOME, GeoPoint, WindSpec
-from vehicles.geodesy import ned_to_geodetic
+from vehicles.geodesy import geodetic_to_ned, ned_to_geodetic
 
 log = logging.getLogger(__name__)
 SERVICE_TICKS = 4                       # links and telemetry at 100 Hz of simulation time
@@ -366,6 +366,7 @@ class SitlServer:
                 # the origin and home in geodetic terms, the true velocity): compiled
                 # now, while the beacon answers -- not as seconds of silence then
                 ned_to_geodetic(self.sim.config.home, 0.0, 0.0, 0.0)
+                geodetic_to_ned(self.sim.config.home, self.sim.config.home)   # the recorder's origin
                 _ = self.sim.aircraft.velocity_ned
         finally:
             beacon.stop()

@@ -53,18 +53,23 @@ def test_no_kernel_is_specialised_on_a_literal_argument():
 
 
 AFTER_WARM_UP = KERNELS + r'''
-import json
+import json, pathlib, tempfile
+from sitl.recording import Recorder
 from sitl.server import ServerConfig, SitlServer
 
 def signatures():
     return {name: len(k.signatures) for name, k in kernels()}
 
 server = SitlServer(ServerConfig(default_outs=False, udp_in_port=0, tcp_port=0, speedup=0.0))
+recorder = Recorder([], path=pathlib.Path(tempfile.mkdtemp()) / "run.mcap", kind="run")
+recorder.attach(server.sim, command_line=["skyloop", "run"], metadata={"run": server.run_metadata()})
+server.recorder = recorder                # as `skyloop run` records by default
 server.warm_up()
 before = signatures()
 for _ in range(int(45.0 / 0.0025)):
     server.step()
 after = signatures()
+recorder.close({})
 server.close()
 print(json.dumps(sorted(k for k in after if after[k] > before.get(k, 0))))
 '''
