@@ -10,6 +10,7 @@ refuse as replays anyway.  As ``skyloop run``'s out-links, the socket is bound t
 """
 from __future__ import annotations
 
+import gc
 import socket
 import sys
 import time
@@ -123,6 +124,10 @@ class Replayer:
         self.gcs: set[tuple[str, int]] = set()
 
     def play_once(self, progress: Progress | None = None) -> None:
+        # what is loaded (the log, its integrity records, the packets) stays put: moved out
+        # of the collector's way, a full collection does not stall the sender mid-stream
+        gc.collect()
+        gc.freeze()
         first = self.packets[0].t_us
         total = (self.packets[-1].t_us - first) * 1e-6
         start = time.perf_counter()
