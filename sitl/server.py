@@ -255,13 +255,13 @@ class SitlServer:
     def service(self, poll_timeout_s: float = 0.0) -> None:
         if self.boot.step(poll_timeout_s):          # rebooting: the link is silent
             return
-        for peer, data in self.links.poll(poll_timeout_s):
-            self.receive(peer, data)
         ap = self.sim.autopilot
         if ap.home is None and ap.position_ok:   # ArduCopter update_home_from_EKF: home at first fix
-            ap.set_home_here()
-            if self.on_ready is not None:
+            ap.set_home_here()                  # before this poll's commands: "ready" precedes the
+            if self.on_ready is not None:       # first GUIDED they can see accepted
                 self.on_ready()
+        for peer, data in self.links.poll(poll_timeout_s):
+            self.receive(peer, data)
         self._gcs_presence()
         self._rc_override_timeout()
         self._flush_events()
