@@ -3,7 +3,10 @@
 Arms in GUIDED (taking off to the first waypoint's altitude first if the mission does not
 start with NAV_TAKEOFF), switches to AUTO, runs until the vehicle has landed and disarmed
 (or the timeout), and reports per item: reached (as the autopilot announced it), when,
-and the closest true approach to the item's position; the largest tilt; where it landed
+and the closest true approach to the item's position -- for a place visited more than
+once (DO_JUMP) the first time and the number of passes; do and condition commands
+(DO_CHANGE_SPEED, CONDITION_DELAY, DO_JUMP ...) are not places to reach: their
+``reached`` is None (``n/a``); the largest tilt; where it landed
 relative to where it meant to; and why it stopped.  Exit code 0 only for a completed
 mission that ended landed and disarmed.
 
@@ -38,7 +41,8 @@ from sitl.mavlink.mission import fence_regions
 from sitl.missionfile import load_plan, save_mission
 from sitl.sim_params import SIM_PARAMS
 from sitl.simulation import SimConfig, Simulation, flyable_spec
-from skyloop.errors import SkyloopError
+from sitl.warmup import FIRST_RUN_S, compile_kernels, kernels_cold
+from skyloop.errors import MissionError, SkyloopError
 from vehicles import GeoPoint, WindSpec
 from vehicles.layout import AUX_POWER_W
 from vehicles.geodesy import geodetic_to_ned
@@ -64,13 +68,14 @@ class ItemReport:
     name: str
     target_ned: np.ndarray | None
     radius_m: float
-    reached: bool = False
-    time_s: float | None = None
+    reached: bool | None = False          # None: a do/condition command, nothing to reach
+    time_s: float | None = None           # the first time it was reached (a do command: ran)
     closest_m: float = math.inf
+    passes: int = 0                       # times reached (a DO_JUMP loop repeats items)
 
     def to_dict(self) -> dict:
         return {"seq": self.seq, "command": self.command, "name": self.name, "reached": self.reached,
-                "time_s": self.time_s,
+                "time_s": self.time_s, "passes": self.passes,
                 "closest_m": None if not math.isfinite(self.closest_m) else round(self.closest_m, 3),
                 "radius_m": self.radius_m}
 
@@ -121,7 +126,7 @@ def _truth_targets(sim: Simulation, items: list[MissionItem], home_true: np.ndar
             if it.command == NAV_LAND:
                 target[2] = np.nan       # horizontal only
         radius = it.param2 if it.command == NAV_WAYPOINT and it.param2 > 0 else radius_default
-        out.append(ItemReport(it.seq, it.command, it.name, target, radius))
+        out.append(ItemReport(it.seq, it.command, it.name, target, radius, False if it.is_nav else None))
     return out
 
 
@@ -148,6 +153,7 @@ def fly(items: list[MissionItem], config: SimConfig, timeout_s: float = 900.0,
                            f"has motors 1-{sim.model.n_inputs}")
     if recorder is not None:
         _attach_recorder(recorder, sim, items, config, timeout_s, fail_motor, command_line, fence, inject)
+    compile_kernels(sim)                  # a first run: the two biggest kernels in parallel
     ap = sim.autopilot
     notes: list[str] = []
     ap.mission.replace(items)
@@ -214,7 +220,13 @@ def fly(items: list[MissionItem], config: SimConfig, timeout_s: float = 900.0,
             events.append(f"{ev.time_s:8.2f} {ev.kind.value}: {ev.text}")
             if ev.kind == EventKind.ITEM_REACHED and ev.data.get("seq") in by_seq:
                 rep = by_seq[ev.data["seq"]]
-                rep.reached, rep.time_s = True, round(ev.time_s, 2)
+                rep.passes += 1
+                # ArduCopter says "Reached command #N" for do/condition commands too (its
+                # verify_command completes them); they stay n/a: not places to reach
+                if rep.reached is False:
+                    rep.reached, rep.time_s = True, round(ev.time_s, 2)
+                elif rep.reached is None and rep.passes == 1:
+                    rep.time_s = round(ev.time_s, 2)      # when a do command first ran
                 if rep.command == NAV_LAND and rep.target_ned is not None:
                     landing_target = rep.target_ned
             elif ev.kind == EventKind.MISSION_DONE:
@@ -272,6 +284,16 @@ def default_log_path(vehicle: str, now: float | None = None) -> Path:
     return Path("flights") / f"{stamp}-{Path(vehicle).stem}.mcap"
 
 
+def _item_line(r: ItemReport) -> str:
+    """One row of the text report: a do/condition command has nothing to reach (n/a)."""
+    if r.reached is None:
+        return f"  {r.seq:3d} {r.name:<18} reached=n/a (a do/condition command)"
+    closest = "-" if not math.isfinite(r.closest_m) else f"{r.closest_m:.2f} m"
+    passes = f" ({r.passes} passes, t of the first)" if r.passes > 1 else ""
+    return (f"  {r.seq:3d} {r.name:<18} reached={'yes' if r.reached else 'no ':<3} "
+            f"t={'-' if r.time_s is None else f'{r.time_s:.1f}':>7}  closest {closest}{passes}")
+
+
 def _last_nav_reached(reports: list[ItemReport]) -> bool:
     nav = [r for r in reports if r.command in (NAV_LAND, NAV_RETURN_TO_LAUNCH)]
     return bool(nav) and nav[-1].reached
@@ -322,11 +344,19 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def _fly_recorded(items, config: SimConfig, args: argparse.Namespace, fail,
                   fence=(), inject=None) -> tuple[FlightReport, Path]:
     from sitl.recording import Recorder, finalise_on_signals
+    from skyloop import signals
     path = Path(args.log) if args.log else default_log_path(args.vehicle)
-    with finalise_on_signals(), Recorder.to_file(path, kind="fly", telemetry=True) as rec:
-        report = fly(items, config, args.timeout, fail, recorder=rec, command_line=sys.argv, fence=fence,
-                     inject=inject)
-        rec.close({"report": report.to_dict(), "ended": "completed"})
+    with signals.deferred():                 # the file is created whole with its recorder, or not
+        rec = Recorder.to_file(path, kind="fly", telemetry=True)
+    try:
+        with finalise_on_signals(), rec:
+            report = fly(items, config, args.timeout, fail, recorder=rec, command_line=sys.argv, fence=fence,
+                         inject=inject)
+            rec.close({"report": report.to_dict(), "ended": "completed"})
+    except (KeyboardInterrupt, SystemExit):
+        kept = "no flight log (nothing flown yet)" if rec.discarded else f"flight log {path} written"
+        print(f"skyloop fly: interrupted; {kept}", file=sys.stderr)
+        raise
     if rec.failed:
         print(f"skyloop fly: warning: the flight log {path} is incomplete (write failed)", file=sys.stderr)
     return report, path
@@ -358,7 +388,15 @@ def setup_from_args(args: argparse.Namespace) -> FlightSetup:
 
 
 def cmd_fly(args: argparse.Namespace) -> int:
-    s = setup_from_args(args)
+    try:
+        s = setup_from_args(args)
+    except MissionError as exc:
+        print(f"skyloop fly: error: {exc}", file=sys.stderr)
+        return 2
+    flyable_spec(args.vehicle)              # a bad vehicle is said first, not after a compile notice
+    if kernels_cold():
+        print(f"skyloop fly: compiling the numba kernels (first run, ~{FIRST_RUN_S} s on 2 cores; cached "
+              f"afterwards)...", file=sys.stderr, flush=True)
     log_path = None
     if args.no_log:
         report = fly(s.plan.mission, s.config, s.timeout_s, s.fail_motor, fence=s.plan.fence, inject=s.inject)
@@ -371,9 +409,7 @@ def cmd_fly(args: argparse.Namespace) -> int:
               f"({report.flight_time_s:.1f} s armed); max tilt {report.max_tilt_deg:.1f} deg; "
               f"landing error {'-' if report.landing_error_m is None else f'{report.landing_error_m:.2f} m'}")
         for r in report.items:
-            closest = "-" if not math.isfinite(r.closest_m) else f"{r.closest_m:.2f} m"
-            print(f"  {r.seq:3d} {r.name:<18} reached={'yes' if r.reached else 'no ':<3} "
-                  f"t={'-' if r.time_s is None else f'{r.time_s:.1f}':>7}  closest {closest}")
+            print(_item_line(r))
         for n in report.notes:
             print(f"  note: {n}")
         if log_path is not None:

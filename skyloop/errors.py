@@ -40,6 +40,10 @@ class SimulationError(SkyloopError, RuntimeError):
     reboot the autopilot while it is armed)."""
 
 
+class LinkError(SkyloopError, OSError):
+    """A MAVLink port cannot be opened (taken by another program, not allowed)."""
+
+
 class CampaignError(SkyloopError, ValueError):
     """A flight-test campaign's spec is malformed, names something that does not exist, or
     asks for the impossible; or its output directory does not fit the campaign."""

@@ -312,6 +312,24 @@ class Autopilot:
         return self.nav.flags
 
     @property
+    def ekf_variances(self) -> tuple[float, float, float, float, float]:
+        """(velocity, horizontal position, height, compass, airspeed): the square roots of
+        the filter's innovation test ratios (1 = at the gate), as EKF_STATUS_REPORT
+        carries them; zeros for the truth."""
+        return (0.0, 0.0, 0.0, 0.0, 0.0) if self.g[G_TRUTH] else self.nav.variances()
+
+    @property
+    def ahrs_initialised(self) -> bool:
+        """AP_AHRS::initialised: the filter started and AP_AHRS_NAVEKF_SETTLE_TIME_MS (20 s)
+        has passed since (SYS_STATUS then reports the AHRS enabled)."""
+        return self.attitude_ok if self.g[G_TRUTH] else self.nav.settled
+
+    @property
+    def ahrs_healthy(self) -> bool:
+        """AP_AHRS::healthy: the EKF's healthy() (truth: aligned)."""
+        return self.attitude_ok if self.g[G_TRUTH] else self.nav.healthy
+
+    @property
     def attitude_ok(self) -> bool:
         if self.g[G_TRUTH]:
             return self.st[S_INIT] > 0.0 and self.st[S_ALIGN_T] > 1.0
@@ -450,13 +468,26 @@ class Autopilot:
         return Result.accept()
 
     # ------------------------------------------------------------------ landing
-    def start_flying(self) -> None:
-        """Motors to full range: the mode wants to leave the ground."""
+    def start_flying(self, ramp: bool = False) -> None:
+        """Motors to full range: the mode wants to leave the ground.  ``ramp``: it stays
+        landed until :class:`autopilot.copter.modes.liftoff.LiftoffRamp` sees it move
+        (auto takeoff); otherwise it counts as flying at once (a pilot's throttle)."""
         self.sp[SP_SPOOL] = SPOOL_THROTTLE_UNLIMITED
+        if not ramp:
+            self.lifted_off()
+
+    def lifted_off(self) -> None:
+        """The vehicle has left the ground (ArduCopter set_land_complete(false))."""
         if self.landed:
             self.landed = False
             self._landed_since_s = None
             self.emit(EventKind.TAKEOFF, "takeoff", Severity.DEBUG)     # logged; ArduPilot says nothing
+
+    @property
+    def accel_ef_filtered(self) -> np.ndarray:
+        """The estimate's earth-frame (NED) acceleration, 1 Hz low-pass, m/s^2 (the land
+        detector's)."""
+        return self._acc_ef.copy()
 
     def ground_idle(self) -> None:
         self.sp[SP_SPOOL] = SPOOL_GROUND_IDLE

@@ -116,9 +116,24 @@ def _hold_end(t: np.ndarray, cmd: np.ndarray, active: np.ndarray, j: int, window
     return k
 
 
+def home_height_offset_m(flight: FlightLog) -> float:
+    """The estimate's height error (estimate - truth, down, m) at arming: the EKF origin's
+    height is one GPS fix's (EKF3 sets it so), so the whole estimate can sit a few tenths
+    of a metre off the true altitude; a mission's altitudes are relative to home, where
+    the vehicle armed, and that offset is no tracking error.  0 when unknown."""
+    status, est = flight.table("/autopilot/status"), flight.table("/estimator")
+    if not len(status) or not len(est) or not (status["armed"] > 0).any():
+        return 0.0
+    t_arm = status["t_us"][np.argmax(status["armed"] > 0)]
+    err = est["position_error_ned_m"][:, 2]
+    ok = np.isfinite(err) & (est["t_us"] <= t_arm)
+    return float(err[ok][-1]) if ok.any() else 0.0
+
+
 def tracking_per_leg(flight: FlightLog) -> list[dict]:
     """Position-controller tracking error (truth vs its target) per mission leg (the
-    spans between MISSION_CURRENT changes while in AUTO)."""
+    spans between MISSION_CURRENT changes while in AUTO); the altitude relative to home
+    (see :func:`home_height_offset_m`)."""
     s = series(flight)
     events = [e for e in flight.json("/events") if e.get("kind") == "mission_current"]
     status = flight.table("/autopilot/status")
@@ -131,6 +146,7 @@ def tracking_per_leg(flight: FlightLog) -> list[dict]:
     pos_mode = s.sp["h_mode"][:n] == 2
     alt_mode = s.sp["v_mode"][:n] == V_ALTITUDE          # the altitude target is live only then
     legs = []
+    offset = home_height_offset_m(flight)
     bounds = [e["t_us"] for e in events] + [int(t_us[-1]) + 1]
     for e, a, b in zip(events, bounds[:-1], bounds[1:]):
         sel = (t_us >= a) & (t_us < b) & auto & pos_mode
@@ -138,7 +154,7 @@ def tracking_per_leg(flight: FlightLog) -> list[dict]:
             continue
         horiz = np.hypot(*(pos[sel, 0:2] - tgt[sel, 0:2]).T)
         alt_sel = sel & alt_mode
-        vert = np.abs(pos[alt_sel, 2] - tgt[alt_sel, 2]) if alt_sel.any() else np.zeros(1)
+        vert = np.abs(pos[alt_sel, 2] + offset - tgt[alt_sel, 2]) if alt_sel.any() else np.zeros(1)
         legs.append({"seq": e.get("data", {}).get("seq"), "start_s": round((a - s.t0_us) * 1e-6, 2),
                      "duration_s": round(float(sel.sum()) * 0.01, 2),
                      "horizontal_rms_m": _rms(horiz), "horizontal_max_m": float(horiz.max()),
@@ -166,7 +182,30 @@ def estimator_error(flight: FlightLog) -> dict:
             "vertical_rms_m": _rms(p[:, 2]), "vertical_max_m": float(np.abs(p[:, 2]).max()),
             "velocity_rms_m_s": _rms(np.linalg.norm(v, axis=1)),
             "attitude_rms_deg": {ax: _rms(e[:, i]) for i, ax in enumerate(("roll", "pitch", "yaw"))},
-            "attitude_max_deg": {ax: float(np.abs(e[:, i]).max()) for i, ax in enumerate(("roll", "pitch", "yaw"))}}
+            "attitude_max_deg": {ax: float(np.abs(e[:, i]).max()) for i, ax in enumerate(("roll", "pitch", "yaw"))},
+            **filter_health(est[ok])}
+
+
+TEST_RATIO_NAMES = ("velocity", "position", "height", "compass", "airspeed")   # EKF_STATUS_REPORT order
+
+
+def filter_health(est: np.ndarray) -> dict:
+    """What the navigation filter said about itself while it had a fix: innovation rms
+    (GPS velocity NED, GPS position NE, baro height), the square-rooted test ratios of
+    EKF_STATUS_REPORT (1 = at the gate: p95, max and the share of samples above 0.5 --
+    MAVProxy/QGC colour a bar amber from there), and the last wind estimate."""
+    if not len(est) or "test_ratios" not in est.dtype.names:
+        return {}
+    ratios = est["test_ratios"]
+    wind = est["wind_ne_m_s"][-1]
+    return {"innovation_rms": {
+                "velocity_m_s": _rms(np.linalg.norm(est["innovation_vel_ned_m_s"], axis=1)),
+                "position_m": _rms(np.linalg.norm(est["innovation_pos_ne_m"], axis=1)),
+                "height_m": _rms(est["innovation_height_m"].ravel())},
+            "test_ratio": {name: {"p95": float(np.percentile(ratios[:, i], 95)), "max": float(ratios[:, i].max()),
+                                  "above_half_pct": float(100.0 * np.mean(ratios[:, i] > 0.5))}
+                           for i, name in enumerate(TEST_RATIO_NAMES)},
+            "wind_estimate_m_s": {"north": float(wind[0]), "east": float(wind[1])}}
 
 
 def battery(flight: FlightLog) -> dict:
@@ -220,6 +259,11 @@ def format_analysis(a: dict) -> str:
         lines.append(f"  estimator: horizontal rms {e['horizontal_rms_m']:.2f} m (max {e['horizontal_max_m']:.2f}), "
                      f"vertical rms {e['vertical_rms_m']:.2f} m, velocity rms {e['velocity_rms_m_s']:.3f} m/s, "
                      f"attitude rms roll {att['roll']:.2f} pitch {att['pitch']:.2f} yaw {att['yaw']:.2f} deg")
+        if "test_ratio" in e:
+            inn, tr = e["innovation_rms"], e["test_ratio"]
+            ratios = ", ".join(f"{k} {v['p95']:.2f}/{v['max']:.2f}" for k, v in tr.items() if k != "airspeed")
+            lines.append(f"  filter: innovation rms velocity {inn['velocity_m_s']:.3f} m/s, position "
+                         f"{inn['position_m']:.2f} m, height {inn['height_m']:.2f} m; test ratios p95/max {ratios}")
     lines += format_survey(a.get("photos", {}))
     b = a["battery"]
     if b:

@@ -10,6 +10,7 @@ refuse as replays anyway.  As ``skyloop run``'s out-links, the socket is bound t
 """
 from __future__ import annotations
 
+import gc
 import socket
 import sys
 import time
@@ -67,10 +68,12 @@ def select_packets(flight: FlightLog, window: ReplayWindow, peer: str | None = N
 
 
 class Progress:
-    """A one-line progress bar on a terminal stream (carriage return, ~10 Hz)."""
+    """A one-line progress bar on a terminal stream (carriage return, ~10 Hz); nothing
+    when the stream is not a terminal (a pipe, a file: a log of carriage returns helps
+    nobody)."""
 
     def __init__(self, stream, total_s: float, width: int = 30) -> None:
-        self.stream = stream
+        self.stream = stream if _is_terminal(stream) else None
         self.total_s = max(total_s, 1e-9)
         self.width = width
         self._last = -1.0
@@ -89,6 +92,13 @@ class Progress:
         if self.stream is not None:
             self.stream.write("\n")
             self.stream.flush()
+
+
+def _is_terminal(stream) -> bool:
+    try:
+        return stream is not None and stream.isatty()
+    except (AttributeError, ValueError, OSError):
+        return False
 
 
 class Replayer:
@@ -114,6 +124,10 @@ class Replayer:
         self.gcs: set[tuple[str, int]] = set()
 
     def play_once(self, progress: Progress | None = None) -> None:
+        # what is loaded (the log, its integrity records, the packets) stays put: moved out
+        # of the collector's way, a full collection does not stall the sender mid-stream
+        gc.collect()
+        gc.freeze()
         first = self.packets[0].t_us
         total = (self.packets[-1].t_us - first) * 1e-6
         start = time.perf_counter()

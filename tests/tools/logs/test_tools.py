@@ -97,6 +97,19 @@ def test_analyze_tracking_per_mission_leg(capsys, square_log):
     assert "leg to item 3" in text and "battery: used" in text
 
 
+def test_analyze_reports_the_filters_innovations_and_test_ratios(capsys, square_log):
+    """A calm square: the GPS and baro innovations are small but not zero (noise), and
+    no test ratio reaches its gate (sqrt ratio 1) -- what EKF_STATUS_REPORT showed."""
+    code, out, _ = cli(capsys, "analyze", str(square_log), "--json")
+    e = json.loads(out)["estimator"]
+    inn, tr = e["innovation_rms"], e["test_ratio"]
+    assert 0.005 < inn["velocity_m_s"] < 0.5 and 0.01 < inn["position_m"] < 1.5 and 0.01 < inn["height_m"] < 1.0
+    for name in ("velocity", "position", "height", "compass"):
+        assert 0.0 < tr[name]["p95"] <= tr[name]["max"] < 1.0, (name, tr[name])
+    code, text, _ = cli(capsys, "analyze", str(square_log))
+    assert "filter: innovation rms velocity" in text and "test ratios p95/max velocity" in text
+
+
 def _foreign_mcap(path):
     with open(path, "wb") as fh:
         w = Writer(fh)
@@ -157,3 +170,17 @@ def test_fly_that_never_starts_leaves_no_log(capsys, tmp_path, monkeypatch):
     code, out, err = cli(capsys, "fly", "--vehicle", "no-such-frame", "--mission", str(SQUARE))
     assert code == 2 and "unknown vehicle" in err
     assert not list(tmp_path.rglob("*.mcap"))
+
+
+def test_leg_altitude_is_tracked_relative_to_home_not_to_the_gps_datum(capsys, square_log):
+    """The EKF origin's height is one GPS fix's (EKF3), so the estimate sits off the true
+    altitude by that fix's vertical error (seed 5: ~0.18 m) from before takeoff on -- the
+    new user's 'height bias on the ground'.  The mission flies heights above home, so the
+    legs' altitude error leaves that offset out and shows the controller's tracking."""
+    from tools.logs.analyze import home_height_offset_m
+    offset = home_height_offset_m(FlightLog(square_log))
+    assert 0.1 < abs(offset) < 1.0
+    code, out, _ = cli(capsys, "analyze", str(square_log), "--json")
+    legs = {leg["seq"]: leg for leg in json.loads(out)["tracking"]}
+    for seq in (3, 4, 5):                                     # the level legs of the square
+        assert legs[seq]["altitude_rms_m"] < 0.15, legs[seq]
