@@ -9,9 +9,10 @@ from pathlib import Path
 from sitl.campaign.results import read_flights, read_manifest
 from sitl.campaign.runner import KEEP_LOGS, SCHEDULERS, execute
 from sitl.campaign.summary import render, summarise, write_summary
+from skyloop import signals
 from skyloop.errors import CampaignError, SkyloopError
 
-EXIT_FAILED, EXIT_INTERRUPTED = 1, 130
+EXIT_FAILED = 1
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -78,5 +79,5 @@ def cmd_campaign(args: argparse.Namespace) -> int:
               f"finish with --resume --out {outcome.out}", file=sys.stderr)
     summary = _finish(outcome.out, rows, read_manifest(outcome.out), args, run_line)
     if outcome.interrupted:
-        return EXIT_INTERRUPTED
+        return signals.exit_status(outcome.stop_signal)   # 130 for Ctrl-C, 143 for SIGTERM
     return 0 if summary["ok"] else EXIT_FAILED

@@ -38,6 +38,7 @@ class Outcome:
     interrupted: bool
     workers: int
     flight_wall_s: float = 0.0    # the flights' own wall time (sum over this run's flights)
+    stop_signal: int | None = None    # the signal that stopped it (SIGINT, SIGTERM), if one did
 
     @property
     def overhead(self) -> float | None:
@@ -127,6 +128,7 @@ def execute(spec: CampaignSpec | str | Path, out: str | Path | None = None, work
     bar = None
     sink = _Sink(out, None)
     n_tasks = 0
+    stop: list[int] = []
     if todo:
         warm_kernels(todo[0])
         stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y%m%dT%H%M%S%f")
@@ -136,7 +138,7 @@ def execute(spec: CampaignSpec | str | Path, out: str | Path | None = None, work
             bar = _progress_bar(len(flight_list), len(done))
         sink = _Sink(out, bar)
         try:
-            with _sigterm_as_interrupt():
+            with _signals_as_interrupt(stop):
                 sched.run(tasks, options, sink)
         except KeyboardInterrupt:
             interrupted = True
@@ -144,24 +146,36 @@ def execute(spec: CampaignSpec | str | Path, out: str | Path | None = None, work
             if bar is not None:
                 bar.close()
     return Outcome(spec, out, read_flights(out), sink.flown, time.perf_counter() - t0, interrupted,
-                   min(getattr(sched, "workers", workers), max(1, n_tasks)), sink.flight_wall_s)
+                   min(getattr(sched, "workers", workers), max(1, n_tasks)), sink.flight_wall_s,
+                   stop[0] if stop else (signal.SIGINT if interrupted else None))
+
+
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 @contextlib.contextmanager
-def _sigterm_as_interrupt():
-    """SIGTERM (kill, a batch system's time limit) stops the campaign as Ctrl-C does:
-    the finished flights of the running tasks are written too."""
+def _signals_as_interrupt(stop: list[int]):
+    """Ctrl-C and SIGTERM (kill, a batch system's time limit) stop the campaign the same
+    way: one KeyboardInterrupt, the finished flights of the running tasks written, the
+    signal appended to ``stop``.  A repeat while it stops is ignored, and the handlers of
+    the command line (:mod:`skyloop.signals`, which would deliver an interrupt again until
+    the command acknowledges it) see none of these: the summary and report that follow
+    are written in full."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
 
     def interrupt(signum, frame):
+        if stop:
+            return
+        stop.append(signum)
         raise KeyboardInterrupt
-    previous = signal.signal(signal.SIGTERM, interrupt)
+    previous = {sig: signal.signal(sig, interrupt) for sig in STOP_SIGNALS}
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 def _progress_bar(total: int, initial: int):

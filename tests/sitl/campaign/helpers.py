@@ -41,3 +41,14 @@ def metrics(rows: list[dict]) -> dict:
     or where its log went)."""
     skip = {"wall_s", "cpu_s", "worker", "log", "command", "flight_index"}
     return {r["flight_id"]: {k: v for k, v in r.items() if k not in skip} for r in rows}
+
+
+def skyloop(capsys, *args: str) -> tuple[int, str, str]:
+    """``skyloop ARGS`` in this process -- the command line's parser, handler and exit
+    status without a new interpreter's imports and kernel loading (``tests.recordings.run_cli``
+    where the process itself matters: signals, SIGKILL); exit status, stdout, stderr."""
+    from skyloop.cli import _main
+    capsys.readouterr()
+    code = _main(list(args))
+    out, err = capsys.readouterr()
+    return code, out, err

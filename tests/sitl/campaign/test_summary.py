@@ -7,8 +7,7 @@ import pytest
 from scipy.stats import binomtest
 
 from sitl.campaign.summary import render, summarise, wilson
-from tests.recordings import run_cli
-from tests.sitl.campaign.helpers import small_spec
+from tests.sitl.campaign.helpers import skyloop, small_spec
 
 
 @pytest.mark.parametrize("k, n", [(0, 1), (1, 1), (38, 40), (40, 40), (0, 50), (7, 13), (1999, 2000)])
@@ -55,18 +54,19 @@ def test_an_incomplete_campaign_is_not_ok():
     assert not s["ok"] and not s["complete"] and "incomplete" in render(s)
 
 
-def test_the_exit_status_says_whether_every_criterion_held(tmp_path):
+def test_the_exit_status_says_whether_every_criterion_held(tmp_path, capsys):
     strict = small_spec(tmp_path, seeds=1, winds=(0, 8), criteria='landing = "landing_error_m < 0.01"')
-    proc = run_cli("campaign", str(strict), "--out", str(tmp_path / "strict"), "--workers", "2", "--no-report")
-    assert proc.returncode == 1, proc.stderr
-    assert "FAIL" in proc.stdout and "skyloop fly --vehicle quad-x" in proc.stdout
+    code, stdout, stderr = skyloop(capsys, "campaign", str(strict), "--out", str(tmp_path / "strict"),
+                                   "--workers", "2", "--no-report")
+    assert code == 1, stderr
+    assert "FAIL" in stdout and "skyloop fly --vehicle quad-x" in stdout
     summary = json.loads((tmp_path / "strict" / "summary.json").read_text())
     assert summary["overall"]["passed"] == 0 and not summary["ok"]
     assert all(w["failed_criteria"] == "landing" for w in summary["worst"])
     import pyarrow.parquet as pq
     rows = pq.read_table(tmp_path / "strict" / "flights").to_pylist()
     for r in rows:                          # failed flights keep their log (--keep-logs failed)
-        info = run_cli("info", r["log"], "--json")
-        assert info.returncode == 0, info.stderr
-        report = json.loads(info.stdout)["result"]["report"]
+        code, stdout, stderr = skyloop(capsys, "info", r["log"], "--json")
+        assert code == 0, stderr
+        report = json.loads(stdout)["result"]["report"]
         assert report["landing_error_m"] == r["landing_error_m"] and report["exit"] == r["exit"]
