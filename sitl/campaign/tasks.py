@@ -1,10 +1,11 @@
 """Flights grouped into tasks, the unit a scheduler hands to a worker: a worker pays its
 start-up and kernel loading once, then flies a batch.
 
-Batches are small enough that every worker gets several (the last ones even out the
-load, and an interrupted task loses little) and large enough that dispatch costs nothing
-beside the flights: :data:`TASKS_PER_WORKER` tasks per worker, at most
-:data:`MAX_BATCH` flights each.
+Batches are large enough that dispatch and a Parquet part per task cost nothing beside
+the flights, and shrink towards the end (guided self-scheduling): each task takes
+1 / (:data:`TASKS_PER_WORKER` x workers) of the flights not yet handed out, at most
+:data:`MAX_BATCH`, so the last tasks are single flights and no worker idles at the end
+while another still flies a long batch (flights differ: a tour takes ~3x a square).
 """
 from __future__ import annotations
 
@@ -26,11 +27,14 @@ class Task:
 
 
 def batches(flights: list[Flight], workers: int, prefix: str) -> list[Task]:
-    """Consecutive flights in tasks of about equal size."""
-    if not flights:
-        return []
-    size = max(1, min(MAX_BATCH, math.ceil(len(flights) / (max(1, workers) * TASKS_PER_WORKER))))
-    return [Task(f"{prefix}-{i // size:05d}", flights[i:i + size]) for i in range(0, len(flights), size)]
+    """Consecutive flights in tasks that shrink towards the end (module docstring)."""
+    tasks: list[Task] = []
+    i, share = 0, max(1, workers) * TASKS_PER_WORKER
+    while i < len(flights):
+        size = max(1, min(MAX_BATCH, math.ceil((len(flights) - i) / share)))
+        tasks.append(Task(f"{prefix}-{len(tasks):05d}", flights[i:i + size]))
+        i += size
+    return tasks
 
 
 def run_batch(flights: list[Flight], options: FlightOptions) -> list[dict]:

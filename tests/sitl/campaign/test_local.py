@@ -56,6 +56,16 @@ def test_an_output_directory_is_not_overwritten_nor_resumed_with_another_spec(sm
         execute(small_spec(tmp_path, seeds=3), out, resume=True)
 
 
+@pytest.mark.parametrize("n, workers", [(216, 2), (216, 1), (37, 4), (5, 2), (1, 2)])
+def test_tasks_shrink_to_single_flights_at_the_end(n, workers):
+    flights = list(range(n))
+    sizes = [len(t.flights) for t in tasks.batches(flights, workers, "x")]
+    assert [f for t in tasks.batches(flights, workers, "x") for f in t.flights] == flights   # each once, in order
+    assert sizes == sorted(sizes, reverse=True) and max(sizes) <= tasks.MAX_BATCH
+    assert sizes[-min(workers, len(sizes)):] == [1] * min(workers, len(sizes))   # the last one per worker: 1 flight
+    assert len(sizes) <= 4 * workers * tasks.TASKS_PER_WORKER + n // tasks.MAX_BATCH
+
+
 def _crash_on(crash: str, hang: str):
     real = run_flight
 
