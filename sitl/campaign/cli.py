@@ -69,11 +69,12 @@ def cmd_campaign(args: argparse.Namespace) -> int:
                       progress=not args.json)
     rows = outcome.table.to_pylist()
     rate = outcome.flown / outcome.wall_s * 60.0 if outcome.wall_s > 0 and outcome.flown else 0.0
-    over = outcome.overhead
+    over, share = outcome.overhead, outcome.core_share
     run_line = (f"{outcome.flown} flown now in {outcome.wall_s:.1f} s on {outcome.workers} "
                 f"worker{'s' if outcome.workers != 1 else ''} "
                 f"({rate:.1f} flights/min" + ("" if over is None else f", {100 * over:.1f} % beyond the "
-                                              f"flights' own time") + ")")
+                                              f"flights' own time, flights on {100 * share:.0f} % of a core")
+                + ")")
     if outcome.interrupted:
         print(f"skyloop campaign: interrupted: {len(rows)} flights kept in {outcome.out}; "
               f"finish with --resume --out {outcome.out}", file=sys.stderr)

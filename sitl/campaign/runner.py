@@ -39,6 +39,7 @@ class Outcome:
     workers: int
     flight_wall_s: float = 0.0    # the flights' own wall time (sum over this run's flights)
     stop_signal: int | None = None    # the signal that stopped it (SIGINT, SIGTERM), if one did
+    flight_cpu_s: float = 0.0     # the flights' own CPU time (sum)
 
     @property
     def overhead(self) -> float | None:
@@ -47,6 +48,14 @@ class Outcome:
         if not self.flight_wall_s:
             return None
         return (self.workers * self.wall_s - self.flight_wall_s) / self.flight_wall_s
+
+    @property
+    def core_share(self) -> float | None:
+        """How much of a core a flight had while it flew (its CPU time over its wall
+        time, all flights): ~1 on a machine with a core per worker, less where other
+        work (or more workers than cores) shares them -- what a flights/min figure
+        measured on a busy machine has to be read with."""
+        return self.flight_cpu_s / self.flight_wall_s if self.flight_wall_s else None
 
 
 def default_workers() -> int:
@@ -72,12 +81,13 @@ class _Sink:
     def __init__(self, out: Path, bar) -> None:
         self.out, self.bar = out, bar
         self.flown = self.failed = 0
-        self.flight_wall_s = 0.0
+        self.flight_wall_s = self.flight_cpu_s = 0.0
 
     def row(self, row: dict) -> None:
         self.flown += 1
         self.failed += not row["passed"]
         self.flight_wall_s += row["wall_s"] or 0.0
+        self.flight_cpu_s += row.get("cpu_s") or 0.0
         if self.bar is not None:
             self.bar.update(1)
             self.bar.set_postfix(failed=self.failed, refresh=False)
@@ -147,7 +157,7 @@ def execute(spec: CampaignSpec | str | Path, out: str | Path | None = None, work
                 bar.close()
     return Outcome(spec, out, read_flights(out), sink.flown, time.perf_counter() - t0, interrupted,
                    min(getattr(sched, "workers", workers), max(1, n_tasks)), sink.flight_wall_s,
-                   stop[0] if stop else (signal.SIGINT if interrupted else None))
+                   stop[0] if stop else (signal.SIGINT if interrupted else None), sink.flight_cpu_s)
 
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)

@@ -1,6 +1,7 @@
 """The campaign summary: Wilson intervals, landing statistics, worst flights with their
 commands, and the exit status CI gates on."""
 import json
+import re
 
 import numpy as np
 import pytest
@@ -60,6 +61,8 @@ def test_the_exit_status_says_whether_every_criterion_held(tmp_path, capsys):
                                    "--workers", "2", "--no-report")
     assert code == 1, stderr
     assert "FAIL" in stdout and "skyloop fly --vehicle quad-x" in stdout
+    assert re.search(r"2 flown now in [\d.]+ s on 2 workers \([\d.]+ flights/min, -?[\d.]+ % beyond the flights' "
+                     r"own time, flights on \d+ % of a core\)", stdout), stdout
     summary = json.loads((tmp_path / "strict" / "summary.json").read_text())
     assert summary["overall"]["passed"] == 0 and not summary["ok"]
     assert all(w["failed_criteria"] == "landing" for w in summary["worst"])
