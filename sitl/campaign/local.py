@@ -126,8 +126,8 @@ class LocalScheduler:
                     sink.task_done(w.task, w.rows)
             raise
         finally:
-            for w in pool:
-                self._stop(w)
+            for w in pool:            # one still flying (a stop) is killed: its flight is not kept anyway
+                self._stop(w, kill=w.current is not None)
 
     def _drain(self, w: _Worker, sink) -> bool:
         """Read what ``w`` sent; False if it died."""

@@ -161,15 +161,19 @@ def test_sigterm_stops_a_campaign_as_ctrl_c_does(tmp_path):
         seen.append("late")
     previous = signal.signal(signal.SIGTERM, late)
     out = tmp_path / "out"
+    sent = []
 
     def kill_after_the_first_flight():
         while not list((out / "flights").glob("part-*.parquet")):
-            time.sleep(0.05)
+            time.sleep(0.01)
+        sent.append(time.monotonic())
         os.kill(os.getpid(), signal.SIGTERM)
     try:
         threading.Thread(target=kill_after_the_first_flight, daemon=True).start()
         outcome = execute(small_spec(tmp_path, seeds=3, winds=(0,)), out, workers=1)
+        stopped_s = time.monotonic() - sent[0]
         assert outcome.interrupted and outcome.stop_signal == signal.SIGTERM and 0 < outcome.table.num_rows < 3
+        assert stopped_s < 0.5            # the worker in mid-flight is killed, not waited for
         assert signal.getsignal(signal.SIGTERM) is late and not seen     # the handler is put back
     finally:
         signal.signal(signal.SIGTERM, previous)
