@@ -32,7 +32,7 @@ from autopilot.layout import (G, G_TRUTH, M_BARO_ALT, M_BATT_V, M_DECL, M_DT, M_
                               M_GPS_HACC, M_GPS_LAG, M_GPS_POS, M_GPS_SACC, M_GPS_VACC, M_GPS_VEL,
                               M_IMU, M_MAG, M_MAG_LAG, N_G, N_MS, N_SP, N_ST, NEW_BARO, NEW_GPS, NEW_MAG,
                               S_ALIGN_T, S_GPS_OK, S_HOVER_THR, S_MOT_LOST,
-                              S_INIT, S_LIM_THR_LO, S_MOTOR, S_POS, S_Q, S_THR_OUT, S_TIME,
+                              S_INIT, S_LIM_THR_LO, S_MOTOR, S_POS, S_Q, S_THR_OUT, S_THRUST, S_TIME,
                               S_VEL, SP_LANDING, SP_SOFTEN, SP_SPOOL, SP_VEL, SPOOL_GROUND_IDLE, SPOOL_SHUT_DOWN,
                               SPOOL_THROTTLE_UNLIMITED)
 from autopilot.location import Location
@@ -297,6 +297,12 @@ class Autopilot:
     def hover_thrust(self) -> float:
         """Current estimate of the collective thrust fraction at hover."""
         return float(self.st[S_HOVER_THR])
+
+    @property
+    def throttle_demand(self) -> float:
+        """The collective thrust the vertical controller asks for, fraction of full (the
+        attitude controller's throttle in, before the mixer's limits)."""
+        return float(self.st[S_THRUST])
 
     @property
     def ekf_in_use(self) -> bool:

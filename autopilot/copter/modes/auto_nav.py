@@ -40,21 +40,19 @@ class Takeoff(Nav):
     def start(self) -> None:
         ap, it = self.ap, self.item
         self._alt_d = ap.home_ned[2] - it.z if it.relative_alt else -(it.z - ap.origin.alt_m)
-        self._climb_from_here()
+        self.seg = self.mode.climb_from_here(self._alt_d)
         self.mode.yaw.hold()
         self._ramp = LiftoffRamp(ap) if ap.landed else None
         ap.start_flying(ramp=self._ramp is not None)
 
-    def _climb_from_here(self) -> None:
-        here = self.ap.position_ned
-        self.seg = self.mode.make_leg(here, np.array([here[0], here[1], min(self._alt_d, here[2])]))
-
     def update(self, dt: float) -> bool:
+        if self._ramp is None and self.ap.landed:
+            self._ramp = LiftoffRamp.resume(self.ap)     # settled back onto its feet
         if self._ramp is not None:
             if not self._ramp.update(dt):
                 return False
             self._ramp = None
-            self._climb_from_here()              # the climb starts where the vehicle left the ground
+            self.seg = self.mode.climb_from_here(self._alt_d)   # from where it left the ground
         self.mode.nav_limits(self.mode.speed_xy())
         self.mode.fly_segment(self.seg, dt)
         return self.seg.done and self.ap.position_ned[2] <= self.seg.dest[2] + TAKEOFF_DONE_M

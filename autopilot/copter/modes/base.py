@@ -165,6 +165,17 @@ class FlightMode:
                    ap.param_m("WPNAV_SPEED_UP"), ap.param_m("WPNAV_SPEED_DN"),
                    ap.param_m("WPNAV_ACCEL"), end_speed, start_speed)
 
+    def climb_from_here(self, alt_d: float) -> Leg:
+        """The takeoff climb from where the vehicle is, straight up to ``alt_d`` (NED down,
+        m; never a descent), its target starting at the vehicle's present climb rate -- the
+        vertical loop continues from what the ground ramp left it doing, as
+        AC_PosControl::init_z_controller starts from the current velocity (a target starting
+        at rest under a vehicle already rising would cut its thrust at the handover)."""
+        here = self.ap.position_ned
+        climb_m_s = max(0.0, -float(self.ap.velocity_ned[2]))
+        return self.make_leg(here, np.array([here[0], here[1], min(alt_d, here[2])]),
+                             start_speed=climb_m_s)
+
     def track_scaler(self, segment, dt: float) -> float:
         """How fast the target may move along ``segment`` (a Leg or an Arc), 0..1, as
         ArduPilot AC_WPNav's ``track_scaler_dt``: ``0.05 + (v_track - Kp e_track) / v_target``

@@ -56,7 +56,7 @@ class Guided(FlightMode):
 
     def _climb_from_here(self) -> None:
         self._hold = self.ap.position_ned
-        self.leg = self.make_leg(self._hold, np.array([self._hold[0], self._hold[1], self._takeoff_alt_d]))
+        self.leg = self.climb_from_here(self._takeoff_alt_d)
 
     def _within_fence(self, pos_ned) -> bool:
         """ModeGuided::set_destination's fence check: a target outside an enabled fence is
@@ -133,6 +133,8 @@ class Guided(FlightMode):
             ap.ground_idle()
             self._hold = ap.position_ned
             return
+        if self.sub == Sub.TAKEOFF and self._ramp is None and ap.landed:
+            self._ramp = LiftoffRamp.resume(ap)      # settled back onto its feet
         if self.sub == Sub.TAKEOFF and self._ramp is not None:
             if not self._ramp.update(dt):
                 return

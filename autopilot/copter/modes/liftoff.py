@@ -10,7 +10,8 @@ rate loop up and saturate the mixer, and a Y6 never left the ground).  It has le
 ground once the throttle reaches min(TKOFF_THR_MAX, 0.9), or it climbs faster than a
 tenth of WPNAV_SPEED_UP, or it accelerates upwards at more than half the takeoff's
 vertical acceleration limit (ArduCopter's WPNAV_ACCEL_Z default, 1 m/s^2); then the
-flight mode flies the climb from where the vehicle is.
+flight mode flies the climb from where the vehicle is, its altitude loop continuing from
+the ramp's throttle (not from the hover estimate).
 """
 from __future__ import annotations
 
@@ -33,6 +34,16 @@ class LiftoffRamp:
         self.slew_s = max(0.25, float(p["TKOFF_SLEW_TIME"]))
         self.ceiling = min(float(p["TKOFF_THR_MAX"]), THROTTLE_CEILING)
         self.climb_m_s = CLIMB_FRACTION * float(p["WPNAV_SPEED_UP"]) / 100.0
+
+    @classmethod
+    def resume(cls, ap) -> "LiftoffRamp":
+        """The ramp again, from the throttle the vehicle has now, for a takeoff that has
+        settled back onto its feet before the climb was done (ArduCopter's auto takeoff
+        runs its ground branch whenever land_complete is set, throttle continuing from
+        the attitude controller's throttle in)."""
+        ramp = cls(ap)
+        ramp.throttle = min(ap.throttle_demand, ramp.ceiling)
+        return ramp
 
     def update(self, dt: float) -> bool:
         ap = self.ap

@@ -68,3 +68,23 @@ def test_landing_in_wind_touches_down_once_rights_itself_and_disarms(vehicle, wi
     assert r["tilt_end"] < 2.0, r                         # on its feet
     assert r["t_landed"] is not None and 0.0 <= r["t_landed"] - r["t_down"] < 4.0, r
     assert r["att_err_end"] < 1.0, r                      # the estimate saw the rotation
+
+
+@pytest.mark.parametrize("seed", [6, 10])
+def test_a_takeoff_in_strong_wind_climbs_on_from_the_handover(seed):
+    """A Y6 sliding downwind on its feet during the ground ramp left the ground rising at
+    ~0.2 m/s; the climb target starting at rest under it cut the thrust at the handover
+    (the altitude loop's P term), it sank back, and on its feet the position loop's lean
+    into the wind wound the attitude loop up and the mixer cut the collective: it never
+    took off (seeds 6, 7, 10, 11, 14, 17, 19, 20, 22, 24, 29 of 0-29 at 15 m/s).  The climb
+    now starts from the vehicle's climb rate (AC_PosControl::init_z_controller), and a
+    takeoff that settles back onto its feet runs the ground ramp again (ArduCopter's auto
+    takeoff while land_complete)."""
+    direction = float(np.random.default_rng([seed, 3]).uniform(0.0, 360.0))
+    sim = Simulation(SimConfig(vehicle="y6", seed=seed, wind=WindSpec(
+        15.0, direction, turbulence_w20_m_s=turbulence_level("light"))))
+    assert sim.wait_ready(60.0)
+    ap, ac = sim.autopilot, sim.aircraft
+    assert ap.set_mode(Mode.GUIDED).ok and ap.arm().ok and ap.takeoff(6.0).ok
+    sim.run_for(12.0)
+    assert not ap.landed and -float(ac.position_ned[2]) > 5.0
