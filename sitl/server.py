@@ -42,7 +42,6 @@ from sitl.simulation import SimConfig, Simulation, flyable_spec
 from autopilot.params import ParameterTable
 from skyloop.errors import LinkError
 from vehicles import DEFAULT_HOME, GeoPoint, WindSpec
-from vehicles.geodesy import geodetic_to_ned, ned_to_geodetic
 
 log = logging.getLogger(__name__)
 SERVICE_TICKS = 4                       # links and telemetry at 100 Hz of simulation time
@@ -354,20 +353,11 @@ class SitlServer:
         the two biggest in parallel, see :mod:`sitl.warmup`) -- with the boot beacon
         answering meanwhile (a ground station sees the vehicle at once); then stop it
         and hand the parameter lists it was still sending to the loop's service."""
-        from sitl.warmup import compile_kernels
+        from sitl.warmup import warm_up
         beacon = self._beacon or self._boot_beacon()
         beacon.start()
         try:
-            if self.sim.time_us == 0:
-                compile_kernels(self.sim)
-                for _ in range(2 * SERVICE_TICKS * 2):  # a split tick, fused ticks, a slow update
-                    self.sim.tick()
-                # what the services first call once the filter has a position (~30 s in:
-                # the origin and home in geodetic terms, the true velocity): compiled
-                # now, while the beacon answers -- not as seconds of silence then
-                ned_to_geodetic(self.sim.config.home, 0.0, 0.0, 0.0)
-                geodetic_to_ned(self.sim.config.home, self.sim.config.home)   # the recorder's origin
-                _ = self.sim.aircraft.velocity_ned
+            warm_up(self.sim, ticks=2 * SERVICE_TICKS * 2)
         finally:
             beacon.stop()
             self._beacon = None

@@ -27,6 +27,7 @@ from autopilot.copter.fastloop import fast_loop_nb
 from sitl.fastpath import tick_nb
 from skyloop import signals
 from skyloop.kernel_cache import on_disk
+from vehicles.geodesy import geodetic_to_ned, ned_to_geodetic
 from vehicles.multirotor import multirotor_step_nb
 
 log = logging.getLogger(__name__)
@@ -119,3 +120,21 @@ def _cpu_times() -> list[int]:
 
 def _fork_available() -> bool:
     return hasattr(os, "fork") and "fork" in multiprocessing.get_all_start_methods()
+
+
+def warm_up(sim, ticks: int) -> None:
+    """Everything a fresh ``sim`` compiles before it can fly without a pause: the kernels
+    (:func:`compile_kernels`), then ``ticks`` ticks (a split tick, fused ticks and a slow
+    update), then what the loop's services first call once the filter has a position
+    (~30 s in: the origin and home in geodetic terms, the recorder's origin, the true
+    velocity) -- compiled now, while a boot beacon answers, not as seconds of silence
+    then."""
+    if sim.time_us != 0:
+        return
+    compile_kernels(sim)
+    for _ in range(ticks):
+        sim.tick()
+    home = sim.config.home
+    ned_to_geodetic(home, 0.0, 0.0, 0.0)
+    geodetic_to_ned(home, home)
+    _ = sim.aircraft.velocity_ned
