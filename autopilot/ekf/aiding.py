@@ -83,37 +83,37 @@ def _zero_rows(e, first: int, count: int) -> None:
 
 
 @njit(cache=True)
+def _reset_ne_nb(e, state, out_state, integ, reset, col: int, row: int, a: float, b: float,
+                 var: float) -> None:
+    """A horizontal pair of states (``state``: e.pos or e.vel, with its output-predictor
+    twin ``out_state``, its output history column ``col`` and covariance row ``row``)
+    := (a, b) with variance ``var``; the step goes into the output history and is
+    reported in ``reset``."""
+    da, db = a - state[0], b - state[1]
+    reset[0], reset[1] = da, db
+    state[0], state[1] = a, b
+    out_state[0] += da
+    out_state[1] += db
+    for j in range(N_IMU):
+        e.out[j, col] += da
+        e.out[j, col + 1] += db
+    integ[0] = integ[1] = 0.0
+    _zero_rows(e, np.int64(row), np.int64(2))
+    e.P[row, row] = e.P[row + 1, row + 1] = var
+
+
+@njit(cache=True)
 def reset_position_nb(e, n: float, east: float, var: float) -> None:
     """Horizontal position := (n, east) with variance ``var``; the delta goes into the
     output history and is reported (EKF3 ResetPosition)."""
-    dn, de = n - e.pos[0], east - e.pos[1]
-    e.reset_pos_ne[0], e.reset_pos_ne[1] = dn, de
-    e.pos[0], e.pos[1] = n, east
-    e.opos[0] += dn
-    e.opos[1] += de
-    for j in range(N_IMU):
-        e.out[j, 7] += dn
-        e.out[j, 8] += de
-    e.pos_int[0] = e.pos_int[1] = 0.0
-    _zero_rows(e, np.int64(E_P), np.int64(2))
-    e.P[E_P, E_P] = e.P[E_P + 1, E_P + 1] = var
+    _reset_ne_nb(e, e.pos, e.opos, e.pos_int, e.reset_pos_ne, 7, E_P, n, east, var)
     e.n_reset_pos += 1
 
 
 @njit(cache=True)
 def reset_velocity_nb(e, vn: float, ve: float, var: float) -> None:
     """Horizontal velocity := (vn, ve) (EKF3 ResetVelocity)."""
-    dn, de = vn - e.vel[0], ve - e.vel[1]
-    e.reset_vel_ne[0], e.reset_vel_ne[1] = dn, de
-    e.vel[0], e.vel[1] = vn, ve
-    e.ovel[0] += dn
-    e.ovel[1] += de
-    for j in range(N_IMU):
-        e.out[j, 4] += dn
-        e.out[j, 5] += de
-    e.vel_int[0] = e.vel_int[1] = 0.0
-    _zero_rows(e, np.int64(E_V), np.int64(2))
-    e.P[E_V, E_V] = e.P[E_V + 1, E_V + 1] = var
+    _reset_ne_nb(e, e.vel, e.ovel, e.vel_int, e.reset_vel_ne, 4, E_V, vn, ve, var)
     e.n_reset_vel += 1
 
 
