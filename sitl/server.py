@@ -45,6 +45,7 @@ from vehicles import DEFAULT_HOME, GeoPoint, WindSpec
 
 log = logging.getLogger(__name__)
 SERVICE_TICKS = 4                       # links and telemetry at 100 Hz of simulation time
+CATCH_UP_MIN_S = 2.0                    # a warm-up longer than this is caught up (first runs)
 GCS_PORT, API_PORT, TCP_PORT, UDP_IN_PORT = 14550, 14540, 5760, 14555
 PORT_STEP = 10                          # per instance (ArduPilot's -I convention)
 SEVERITY = {Severity.EMERGENCY: M.MAV_SEVERITY_EMERGENCY, Severity.ALERT: M.MAV_SEVERITY_ALERT,
@@ -160,6 +161,7 @@ class SitlServer:
         self.links = LinkSet(links if links is not None else self._open_links(bind))
         self.signing.wire(self.links)           # the boot beacon's heartbeats are signed too
         self._beacon = self._boot_beacon().start() if boot_beacon else None
+        self._booted_at = time.monotonic() if boot_beacon else None   # power-on: the boot clock starts
         self.on_ready = None                    # on_ready(): once, at the first position estimate
         try:
             if sim_config is None:
@@ -354,15 +356,37 @@ class SitlServer:
         answering meanwhile (a ground station sees the vehicle at once); then stop it
         and hand the parameter lists it was still sending to the loop's service."""
         from sitl.warmup import warm_up
+        if self._booted_at is None:
+            self._booted_at = time.monotonic()
         beacon = self._beacon or self._boot_beacon()
         beacon.start()
         try:
             warm_up(self.sim, ticks=2 * SERVICE_TICKS * 2)
+            self._catch_up_boot_clock()
         finally:
             beacon.stop()
             self._beacon = None
         if beacon.params is not None:
             self.params.pending.update(beacon.params.pending)
+
+    def _catch_up_boot_clock(self) -> None:
+        """Paced runs only: after a long warm-up (a first run's compiling), run the
+        simulation ahead in lockstep -- the vehicle on the ground, the navigation filter
+        aligning, the beacon still answering -- until its clock shows the wall time since
+        the sockets opened (times ``--speedup``), as an autopilot's boot clock counts from
+        power-on.  The alignment's ~30 s then overlap the compiling instead of following
+        it.  The simulation's events and the recording are kept; telemetry starts after."""
+        speedup = self.cfg.speedup
+        if not speedup or not self.sim.autopilot.landed:
+            return
+        target_us = int((time.monotonic() - self._booted_at) * speedup * 1e6)
+        if target_us - self.sim.time_us < CATCH_UP_MIN_S * 1e6:
+            return
+        log.info("boot clock: %.1f s of simulation in lockstep to catch up with the warm-up",
+                 (target_us - self.sim.time_us) * 1e-6)
+        while self.sim.time_us < target_us:
+            self.sim.tick()
+            self._ticks += 1
 
     def run(self) -> None:
         """Run until the duration (simulation time) or a KeyboardInterrupt."""

@@ -5,6 +5,7 @@ first heartbeat, and gets ready."""
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -161,6 +162,9 @@ def test_a_first_run_says_what_it_does_answers_from_its_first_heartbeat_and_gets
     assert proc.returncode == 130, err
     assert "compiling the numba kernels (first run" in err and "ready after" in err, err
     assert "Traceback" not in err
+    # the boot clock caught up with the compiling: the alignment overlapped it
+    sim_s, wall_s = map(float, re.search(r"ran ([0-9.]+) s of simulation in ([0-9.]+) s", err).groups())
+    assert sim_s > wall_s - 15.0, err
     log = FlightLog(next((tmp_path / "flights").glob("*.mcap")))
     assert not log.truncated and log.metadata["result"]["ended"] == "interrupted: SIGINT"
     print(f"first heartbeat {first_hb_s:.2f} s, GUIDED accepted {accepted:.1f} s")
@@ -192,3 +196,38 @@ def test_kernels_compiled_by_the_parallel_workers_leave_the_flight_unchanged(tmp
     proc = subprocess.run([sys.executable, "-c", PARALLEL], cwd=tmp_path, env=env, capture_output=True,
                           text=True, timeout=600)
     assert proc.returncode == 0 and "PARALLEL OK" in proc.stdout, proc.stderr[-2000:]
+
+
+def test_a_long_warm_up_is_caught_up_so_the_boot_clock_counts_from_power_on(monkeypatch):
+    """A first run's compiling (here a warm-up held 4 s): the beacon answers meanwhile, then
+    the simulation runs ahead in lockstep, on the ground, until its clock shows the wall
+    time since the sockets opened -- the navigation filter's ~30 s alignment overlaps the
+    compiling instead of following it.  Paced runs only; a lockstep run starts at 0."""
+    import sitl.warmup
+    from sitl.server import ServerConfig, SitlServer
+    real = sitl.warmup.warm_up
+
+    def slow(sim, ticks):
+        time.sleep(4.0)
+        real(sim, ticks)
+
+    monkeypatch.setattr(sitl.warmup, "warm_up", slow)
+    conn = mavutil.mavlink_connection("udpin:127.0.0.1:0", source_system=255, dialect="ardupilotmega")
+    port = conn.port.getsockname()[1]
+    for speedup, caught_up in ((1.0, True), (0.0, False)):
+        server = SitlServer(ServerConfig(default_outs=False, outs=[f"udp:127.0.0.1:{port}"], udp_in_port=0,
+                                         tcp_port=0, speedup=speedup, persist_params=False), boot_beacon=True)
+        try:
+            t0 = time.monotonic()
+            server.warm_up()
+            wall_s = time.monotonic() - server._booted_at
+            sim_s = server.sim.time_us * 1e-6
+            assert time.monotonic() - t0 >= 4.0
+            if caught_up:
+                assert wall_s - 1.0 <= sim_s <= wall_s + 0.1, (sim_s, wall_s)
+                assert server.sim.autopilot.landed and not server.sim.autopilot.armed
+            else:
+                assert sim_s < 0.1, sim_s
+        finally:
+            server.close()
+    conn.close()
