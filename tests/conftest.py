@@ -12,6 +12,14 @@ MULTIROTORS = ("quad-x", "quad-plus", "hexa-x", "hexa-plus", "y6", "mini-quad")
 SYMMETRIC = ("quad-x", "quad-plus", "hexa-x", "hexa-plus", "mini-quad")
 
 
+def pytest_collection_modifyitems(config, items) -> None:
+    """The long CPU-bound tests (marked ``heavy``: a cold numba compile, a seed sweep...)
+    first, so the workers of ``-n auto`` do not end waiting for one of them started last;
+    the order is otherwise kept (the same on every worker).  Tests that time the wall
+    clock are not marked: they would run beside the compiles."""
+    items.sort(key=lambda item: item.get_closest_marker("heavy") is None)
+
+
 @functools.lru_cache(maxsize=None)
 def spec_of(name: str):
     return load_vehicle(name)

@@ -114,6 +114,7 @@ def test_parameters_are_served_while_booting_and_not_changed(booting):
     assert store.table["WPNAV_SPEED"] == 750.0
 
 
+@pytest.mark.heavy
 def test_a_first_run_says_what_it_does_answers_from_its_first_heartbeat_and_gets_ready(tmp_path):
     """`skyloop run` with an empty numba cache, as on a fresh install: every command sent
     from the first HEARTBEAT on is answered (TEMPORARILY_REJECTED while booting), the
@@ -188,6 +189,7 @@ print("PARALLEL OK")
 """
 
 
+@pytest.mark.heavy
 def test_kernels_compiled_by_the_parallel_workers_leave_the_flight_unchanged(tmp_path):
     """A first run's two compile workers (forced on, whatever the load): both finish, the
     kernels are in the cache, and the simulation they were forked from flies exactly as a

@@ -92,6 +92,7 @@ def test_structure_scan_camera_faces_the_structure():
     assert abs(np.median([p.true_camera_euler_rad[1] for p in photos])) < math.radians(3)   # GimbalPitch 0
 
 
+@pytest.mark.heavy
 def test_skyloop_fly_analyze_and_export_geotags_of_a_survey(tmp_path):
     run = lambda *args: subprocess.run([sys.executable, "-m", "skyloop", *args], capture_output=True,
                                        text=True, timeout=600, cwd=tmp_path)

@@ -56,6 +56,7 @@ def _hover_wander(name: str, seed: int) -> float:
     return float(np.max(np.linalg.norm(pos - p0, axis=1)))
 
 
+@pytest.mark.heavy
 def test_hover_holds_position_over_seeds():
     """No wind: the true position stays near where the hover started (20 s), as a
     distribution over seeds.

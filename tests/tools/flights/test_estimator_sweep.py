@@ -3,10 +3,13 @@
 mission and the square in a 10 m/s wind with moderate turbulence, a wind direction per
 seed -- every flight completes with the landing error, the estimate's attitude error
 (rms and max) and its horizontal position error inside the issue's criteria."""
+import pytest
+
 from tools.flights import estimator_sweep as sweep
 from tests.paths import MISSIONS
 
 
+@pytest.mark.heavy
 def test_small_sweep_every_flight_within_the_filter_criteria():
     cases = (sweep.cases(["quad-x", "hexa-x", "y6"], [MISSIONS / "fast_legs.waypoints"], [10.0], ["moderate"], 1, 3)
              + sweep.cases(["quad-x"], [MISSIONS / "square.waypoints"], [10.0], ["moderate"], 2, 5))

@@ -50,6 +50,7 @@ def _offsets(data: bytes) -> list[int]:
     return sorted(o for o in offs if o < len(data))
 
 
+@pytest.mark.heavy
 def test_a_flipped_byte_anywhere_is_found_and_named_where_it_is(short_log):
     data = short_log.read_bytes()
     offsets = _offsets(data)
@@ -66,6 +67,7 @@ def test_a_flipped_byte_anywhere_is_found_and_named_where_it_is(short_log):
     assert missed == [] and misplaced == []
 
 
+@pytest.mark.heavy
 def test_a_damaged_chunk_is_skipped_and_the_rest_read_exactly(square_log, tmp_path):
     data = square_log.read_bytes()
     full = FlightLog(square_log).table("/truth")
