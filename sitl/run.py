@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import signal
 import sys
 import time
@@ -150,6 +151,19 @@ def redacted_argv(argv: list[str]) -> list[str]:
     return out
 
 
+def _process_age_s() -> float:
+    """How long ago this process was launched, s (Linux /proc, 10 ms resolution; 0.0 where
+    it cannot be read): the interpreter's start-up and imports count as the vehicle's boot."""
+    try:
+        with open("/proc/self/stat") as f:
+            start_ticks = int(f.read().rsplit(")", 1)[1].split()[19])
+        with open("/proc/uptime") as f:
+            uptime_s = float(f.read().split()[0])
+        return max(0.0, uptime_s - start_ticks / os.sysconf("SC_CLK_TCK"))
+    except (OSError, ValueError, IndexError, AttributeError):
+        return 0.0
+
+
 def exposure_warning(bind: str, signing: bool) -> str:
     """The one line ``skyloop run`` prints when its ports listen beyond this machine."""
     if signing:
@@ -169,7 +183,7 @@ def cmd_run(args: argparse.Namespace) -> int:
               f"afterwards); the vehicle answers meanwhile (MAV_STATE_BOOT)", file=sys.stderr, flush=True)
     t0 = time.monotonic()
     try:
-        server = SitlServer(cfg, boot_beacon=True)
+        server = SitlServer(cfg, boot_beacon=True, powered_on_at=t0 - _process_age_s())
     except OSError as exc:
         raise SkyloopError(f"cannot open the MAVLink ports: {exc}") from None
     names = ", ".join(link.name for link in server.links.links)

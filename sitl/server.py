@@ -45,7 +45,7 @@ from vehicles import DEFAULT_HOME, GeoPoint, WindSpec
 
 log = logging.getLogger(__name__)
 SERVICE_TICKS = 4                       # links and telemetry at 100 Hz of simulation time
-CATCH_UP_MIN_S = 2.0                    # a warm-up longer than this is caught up (first runs)
+CATCH_UP_MIN_S = 0.25                   # a warm-up longer than this is caught up
 GCS_PORT, API_PORT, TCP_PORT, UDP_IN_PORT = 14550, 14540, 5760, 14555
 PORT_STEP = 10                          # per instance (ArduPilot's -I convention)
 SEVERITY = {Severity.EMERGENCY: M.MAV_SEVERITY_EMERGENCY, Severity.ALERT: M.MAV_SEVERITY_ALERT,
@@ -128,12 +128,16 @@ class SitlServer:
     """Simulation + links + services.  Use :meth:`run` or drive :meth:`step` yourself."""
 
     def __init__(self, cfg: ServerConfig, links: list | None = None,
-                 sim_config: SimConfig | None = None, boot_beacon: bool = False) -> None:
+                 sim_config: SimConfig | None = None, boot_beacon: bool = False,
+                 powered_on_at: float | None = None) -> None:
         """``links``: None opens the configured sockets; ``sim_config`` overrides the
         simulation configuration built from ``cfg`` (re-simulation of a recording);
         ``boot_beacon``: send BOOT heartbeats from the moment the sockets are open until
         :meth:`warm_up` is done (building the vehicle and loading or compiling its kernels
-        takes seconds, longer on a fresh install)."""
+        takes seconds, longer on a fresh install); ``powered_on_at``: the time.monotonic()
+        at which the vehicle counts as switched on (the process's launch for `skyloop
+        run`; default: now if there is a boot beacon, else the warm-up's start) -- a paced
+        run's boot clock counts from it (:meth:`_catch_up_boot_clock`)."""
         self.cfg = cfg
         self.recorder = None
         self.stats = {"rx": 0, "tx": 0, "dropped": 0, "handler_errors": 0, "signing_rejected": 0}
@@ -161,7 +165,8 @@ class SitlServer:
         self.links = LinkSet(links if links is not None else self._open_links(bind))
         self.signing.wire(self.links)           # the boot beacon's heartbeats are signed too
         self._beacon = self._boot_beacon().start() if boot_beacon else None
-        self._booted_at = time.monotonic() if boot_beacon else None   # power-on: the boot clock starts
+        self._booted_at = powered_on_at if powered_on_at is not None else \
+            (time.monotonic() if boot_beacon else None)     # power-on: the boot clock starts
         self.on_ready = None                    # on_ready(): once, at the first position estimate
         try:
             if sim_config is None:
@@ -370,7 +375,7 @@ class SitlServer:
             self.params.pending.update(beacon.params.pending)
 
     def _catch_up_boot_clock(self) -> None:
-        """Paced runs only: after a long warm-up (a first run's compiling), run the
+        """Paced runs only: after the warm-up (seconds on a first run's compiling), run the
         simulation ahead in lockstep -- the vehicle on the ground, the navigation filter
         aligning, the beacon still answering -- until its clock shows the wall time since
         the sockets opened (times ``--speedup``), as an autopilot's boot clock counts from
