@@ -42,10 +42,10 @@ from sitl.simulation import SimConfig, Simulation, flyable_spec
 from autopilot.params import ParameterTable
 from skyloop.errors import LinkError
 from vehicles import DEFAULT_HOME, GeoPoint, WindSpec
-from vehicles.geodesy import geodetic_to_ned, ned_to_geodetic
 
 log = logging.getLogger(__name__)
 SERVICE_TICKS = 4                       # links and telemetry at 100 Hz of simulation time
+CATCH_UP_MIN_S = 0.25                   # a warm-up longer than this is caught up
 GCS_PORT, API_PORT, TCP_PORT, UDP_IN_PORT = 14550, 14540, 5760, 14555
 PORT_STEP = 10                          # per instance (ArduPilot's -I convention)
 SEVERITY = {Severity.EMERGENCY: M.MAV_SEVERITY_EMERGENCY, Severity.ALERT: M.MAV_SEVERITY_ALERT,
@@ -128,12 +128,16 @@ class SitlServer:
     """Simulation + links + services.  Use :meth:`run` or drive :meth:`step` yourself."""
 
     def __init__(self, cfg: ServerConfig, links: list | None = None,
-                 sim_config: SimConfig | None = None, boot_beacon: bool = False) -> None:
+                 sim_config: SimConfig | None = None, boot_beacon: bool = False,
+                 powered_on_at: float | None = None) -> None:
         """``links``: None opens the configured sockets; ``sim_config`` overrides the
         simulation configuration built from ``cfg`` (re-simulation of a recording);
         ``boot_beacon``: send BOOT heartbeats from the moment the sockets are open until
         :meth:`warm_up` is done (building the vehicle and loading or compiling its kernels
-        takes seconds, longer on a fresh install)."""
+        takes seconds, longer on a fresh install); ``powered_on_at``: the time.monotonic()
+        at which the vehicle counts as switched on (the process's launch for `skyloop
+        run`; default: now if there is a boot beacon, else the warm-up's start) -- a paced
+        run's boot clock counts from it (:meth:`_catch_up_boot_clock`)."""
         self.cfg = cfg
         self.recorder = None
         self.stats = {"rx": 0, "tx": 0, "dropped": 0, "handler_errors": 0, "signing_rejected": 0}
@@ -161,6 +165,8 @@ class SitlServer:
         self.links = LinkSet(links if links is not None else self._open_links(bind))
         self.signing.wire(self.links)           # the boot beacon's heartbeats are signed too
         self._beacon = self._boot_beacon().start() if boot_beacon else None
+        self._booted_at = powered_on_at if powered_on_at is not None else \
+            (time.monotonic() if boot_beacon else None)     # power-on: the boot clock starts
         self.on_ready = None                    # on_ready(): once, at the first position estimate
         try:
             if sim_config is None:
@@ -354,25 +360,38 @@ class SitlServer:
         the two biggest in parallel, see :mod:`sitl.warmup`) -- with the boot beacon
         answering meanwhile (a ground station sees the vehicle at once); then stop it
         and hand the parameter lists it was still sending to the loop's service."""
-        from sitl.warmup import compile_kernels
+        from sitl.warmup import warm_up
+        if self._booted_at is None:
+            self._booted_at = time.monotonic()
         beacon = self._beacon or self._boot_beacon()
         beacon.start()
         try:
-            if self.sim.time_us == 0:
-                compile_kernels(self.sim)
-                for _ in range(2 * SERVICE_TICKS * 2):  # a split tick, fused ticks, a slow update
-                    self.sim.tick()
-                # what the services first call once the filter has a position (~30 s in:
-                # the origin and home in geodetic terms, the true velocity): compiled
-                # now, while the beacon answers -- not as seconds of silence then
-                ned_to_geodetic(self.sim.config.home, 0.0, 0.0, 0.0)
-                geodetic_to_ned(self.sim.config.home, self.sim.config.home)   # the recorder's origin
-                _ = self.sim.aircraft.velocity_ned
+            warm_up(self.sim, ticks=2 * SERVICE_TICKS * 2)
+            self._catch_up_boot_clock()
         finally:
             beacon.stop()
             self._beacon = None
         if beacon.params is not None:
             self.params.pending.update(beacon.params.pending)
+
+    def _catch_up_boot_clock(self) -> None:
+        """Paced runs only: after the warm-up (seconds on a first run's compiling), run the
+        simulation ahead in lockstep -- the vehicle on the ground, the navigation filter
+        aligning, the beacon still answering -- until its clock shows the wall time since
+        the sockets opened (times ``--speedup``), as an autopilot's boot clock counts from
+        power-on.  The alignment's ~30 s then overlap the compiling instead of following
+        it.  The simulation's events and the recording are kept; telemetry starts after."""
+        speedup = self.cfg.speedup
+        if not speedup or not self.sim.autopilot.landed:
+            return
+        target_us = int((time.monotonic() - self._booted_at) * speedup * 1e6)
+        if target_us - self.sim.time_us < CATCH_UP_MIN_S * 1e6:
+            return
+        log.info("boot clock: %.1f s of simulation in lockstep to catch up with the warm-up",
+                 (target_us - self.sim.time_us) * 1e-6)
+        while self.sim.time_us < target_us:
+            self.sim.tick()
+            self._ticks += 1
 
     def run(self) -> None:
         """Run until the duration (simulation time) or a KeyboardInterrupt."""
