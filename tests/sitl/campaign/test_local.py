@@ -81,7 +81,9 @@ def _crash_on(crash: str, hang: str):
 def test_a_dead_worker_or_a_hung_flight_is_an_error_row_and_the_campaign_goes_on(tmp_path, monkeypatch):
     if local._context().get_start_method() != "fork":
         pytest.skip("the patched worker needs fork")
-    spec = small_spec(tmp_path, seeds=5, winds=(0,), wall_timeout_s=4.0)
+    # the limit a flight must stay under, the hung one's wait: the full suite at load ~10 took
+    # a 0.65 s-of-CPU hop past 4 s of wall time (killed as hung)
+    spec = small_spec(tmp_path, seeds=5, winds=(0,), wall_timeout_s=10.0)
     from sitl.campaign.grid import flights
     from sitl.campaign.spec import load_spec
     ids = [f.flight_id for f in flights(load_spec(spec))]
