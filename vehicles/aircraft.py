@@ -75,6 +75,7 @@ class Aircraft:
         self.sensors = SensorSuite.create(sensors, home, seed)
         self._params = model.params.copy()      # its own: the contact state lives in it
         self._table = model.table.copy()
+        self._launch_end_us: int | None = None    # a launcher pushes until then
 
     def _init_specific_force(self) -> None:
         """Specific force of the initial state (ground reaction when resting on the ground)."""
@@ -87,7 +88,20 @@ class Aircraft:
 
     # ------------------------------------------------------------------ stepping
     def step(self, n_steps: int = 1) -> None:
-        """Advance ``n_steps`` physics steps with the current commands held."""
+        """Advance ``n_steps`` physics steps with the current commands held (a launch
+        ends on its step: the steps are split there)."""
+        if n_steps <= 0:
+            return
+        if self._launch_end_us is not None:
+            left = max(0, (self._launch_end_us - self.time_us) // self.dt_us)
+            if left <= n_steps:
+                self._step(int(left))
+                self.model.apply_launch(self._params, False)
+                self._launch_end_us = None
+                n_steps -= int(left)
+        self._step(n_steps)
+
+    def _step(self, n_steps: int) -> None:
         if n_steps <= 0:
             return
         if self.wind[W_W20] > 0.0:
@@ -120,6 +134,20 @@ class Aircraft:
         """Scale thrust and torque of the motors in bit ``mask`` (bit 0 = motor 1) by
         ``multiplier`` (ArduPilot's SIM_ENGINE_FAIL / SIM_ENGINE_MUL); 0 is a dead motor."""
         self.model.apply_motor_failure(self._table, mask, multiplier)
+
+    def set_brake(self, level: float) -> None:
+        """Wheel brakes, 0 (off) .. 1 (full) -- an aircraft with wheels."""
+        self.model.apply_brake(self._params, float(level))
+
+    def launch(self) -> None:
+        """Start the aircraft's launcher (hand throw, bungee, catapult: its data file's
+        [launch]): it pushes along the body x axis for the launch's duration."""
+        self.model.apply_launch(self._params, True)
+        self._launch_end_us = self.time_us + int(round(self.model.spec.launch.duration_s * 1e6))
+
+    @property
+    def launching(self) -> bool:
+        return self._launch_end_us is not None
 
     def set_mass_properties(self, mass_kg: float, inertia_kg_m2) -> None:
         """Fly with another mass (kg) and inertia tensor (kg m^2, body axes about the centre

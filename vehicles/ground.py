@@ -16,7 +16,9 @@ of a vehicle resting on it unloaded.
   vertical velocity zeroed, roll levelled and roll rate zeroed (the gear reacts rolling
   moments, such as a propeller's torque), pitch clamped to >= 0 with a nose-up pitch rate
   kept (the aircraft rotates for take-off, and lowers its nose after landing), yaw rate
-  zeroed (the wheels hold the runway heading; there is no nosewheel steering).
+  set to ``aux[AUX_STEER_RATE]``: what the steered wheel imposes (0 holds the heading;
+  the fixed-wing step writes it from the nose-wheel deflection, ArduPilot SIM_Plane's
+  ground steering).
 
 The first contact after flight is a touchdown: its downward speed is recorded, and a
 touchdown faster than ``P_CRASH_SPEED`` or more tilted than ``P_CRASH_TILT`` is a crash.
@@ -28,8 +30,8 @@ import math
 import numpy as np
 from numba import njit
 
-from vehicles.layout import (AUX_CRASHED, AUX_IMPACT_SPEED, AUX_ON_GROUND, AUX_TOUCHDOWNS,
-                             P_CRASH_SPEED, P_CRASH_TILT, P_GROUND_D, X_PD)
+from vehicles.layout import (AUX_CRASHED, AUX_IMPACT_SPEED, AUX_ON_GROUND, AUX_STEER_RATE,
+                             AUX_TOUCHDOWNS, P_CRASH_SPEED, P_CRASH_TILT, P_GROUND_D, X_PD)
 from vehicles.rotation import euler_to_quat_nb, quat_to_euler_nb
 
 MAX_LEGS = 8
@@ -242,5 +244,5 @@ def wheel_contact_nb(x: np.ndarray, aux: np.ndarray, p: np.ndarray) -> None:
     x[5] = along * math.sin(pitch)
     x[10] = 0.0
     x[11] = q_body
-    x[12] = 0.0
+    x[12] = aux[AUX_STEER_RATE]
     aux[AUX_ON_GROUND] = 1.0

@@ -60,7 +60,8 @@ AUX_TIME_S = 13                      # simulated time of the state, s
 AUX_SUM_GX, AUX_SUM_GY, AUX_SUM_GZ = 14, 15, 16   # integral of body rate since the last IMU read, rad
 AUX_SUM_FX, AUX_SUM_FY, AUX_SUM_FZ = 17, 18, 19   # integral of specific force since then, m/s
 AUX_SUM_T = 20                       # time those integrals cover, s
-N_AUX = 21
+AUX_STEER_RATE = 21                  # yaw rate the steered wheels impose while rolling, rad/s (wheel mode)
+N_AUX = 22
 
 # --- vehicle parameter array, slots common to every vehicle kind --------------
 P_MASS = 0              # kg

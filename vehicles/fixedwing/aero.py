@@ -4,7 +4,7 @@ Coefficients are linear in the perturbation variables, as in seed 004's derivati
 tables, about absolute zeros (``CL0``, ``CD0``, ``Cm0``)::
 
     CL = CL0 + CLa a + CLu du + c/(2V) (CLad a_dot + CLq q) + CLde de
-    CD = CD0 + CDa a + CDu du + c/(2V) CDq q + CDde de
+    CD = CD0 + CDa a + CDu du + c/(2V) CDq q + CDde de + CDk (CL0 + CLa a)^2
     Cm = Cm0 + Cma a + Cmu du + c/(2V) (Cmad a_dot + Cmq q) + Cmde de
          + CmTu du + CmTa (a - a_ref)                       (power terms, zero at the reference)
     CY = CYb b + b/(2V) (CYp p + CYr r) + CYda da + CYdr dr
@@ -33,7 +33,7 @@ from numba import njit
 
 from vehicles.fixedwing.params import (FP_ALPHA_REF, FP_B, FP_CBAR, FP_COEF, FP_S, FP_STAB_AXES,
                                        FP_STALL_A0, FP_STALL_M, FP_VREF, K_CD0, K_CDA, K_CDDE,
-                                       K_CDQ, K_CDU, K_CL0, K_CLA, K_CLAD, K_CLB, K_CLDA, K_CLDE,
+                                       K_CDK, K_CDQ, K_CDU, K_CL0, K_CLA, K_CLAD, K_CLB, K_CLDA, K_CLDE,
                                        K_CLDR, K_CLP, K_CLQ, K_CLR, K_CLU, K_CM0, K_CMA, K_CMAD,
                                        K_CMDE, K_CMQ, K_CMTA, K_CMTU, K_CMU, K_CNB, K_CNDA,
                                        K_CNDR, K_CNP, K_CNR, K_CNTB, K_CYB, K_CYDA, K_CYDR,
@@ -91,7 +91,9 @@ def aero_wrench_nb(p: np.ndarray, alpha: float, beta: float, speed: float, rho: 
     rhat = rs * span / (2.0 * speed)
     attached = attached_fraction_nb(alpha, p[FP_STALL_A0], p[FP_STALL_M])
     cl_lin = c[K_CL0] + c[K_CLA] * alpha + c[K_CLU] * du + c[K_CLQ] * qhat + c[K_CLDE] * de
-    cd_lin = c[K_CD0] + c[K_CDA] * alpha + c[K_CDU] * du + c[K_CDQ] * qhat + c[K_CDDE] * de
+    cl_polar = c[K_CL0] + c[K_CLA] * alpha
+    cd_lin = (c[K_CD0] + c[K_CDA] * alpha + c[K_CDU] * du + c[K_CDQ] * qhat + c[K_CDDE] * de
+              + c[K_CDK] * cl_polar * cl_polar)
     sgn = 1.0 if alpha >= 0.0 else -1.0
     cl = attached * cl_lin + (1.0 - attached) * 2.0 * sgn * sa * sa * ca
     cd = attached * cd_lin + (1.0 - attached) * 2.0 * sa * sa

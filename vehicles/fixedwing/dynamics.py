@@ -16,6 +16,15 @@ so ``alpha_dot = alpha_dot0 / (1 + k_L/(m V_xz))`` exactly (seed 004's division 
 
 Servos: ``d_dot = clip((clip(cmd, -lim, lim) - d)/tau, -rate, rate)``; engine level:
 ``e_dot = (clip(throttle, 0, 1) - e)/tau_engine``.
+
+On the ground (wheel mode) each step ends with the wheel constraint
+(:func:`vehicles.ground.wheel_contact_nb`) and rolling friction: the steered wheel yaws
+the airframe at ``u tan(delta_n) / wheelbase`` with ``delta_n = steer_max dr / dr_max``
+(positive rudder, trailing edge left, turns the nose left), and the along-track speed
+loses ``(mu_roll + brake mu_brake) g dt`` per step, the brake command read from the
+parameter slot ``FP_BRAKE`` the host sets (like the engine table's failure column).
+A launcher pushes ``m a_launch`` along body x, ``a_launch`` from the slot ``FP_LAUNCH``
+the host sets for the launch's duration (ArduPilot SIM_Plane's launcher force).
 """
 from __future__ import annotations
 
@@ -26,12 +35,14 @@ from numba import njit
 
 from vehicles.battery import battery_update_nb
 from vehicles.fixedwing.aero import aero_wrench_nb
-from vehicles.fixedwing.params import (E_FAIL, E_Y, E_Z, FP_ENG_KIND, FP_ENG_TAU,
-                                       FP_PROP_SPIN, FP_ROLL_MU, FP_SURF, U_THR, X_DE, X_ENG)
+from vehicles.fixedwing.params import (E_FAIL, E_Y, E_Z, FP_BRAKE, FP_BRAKE_MU, FP_ENG_KIND,
+                                       FP_ENG_TAU, FP_LAUNCH, FP_PROP_SPIN, FP_ROLL_MU,
+                                       FP_STEER_MAX, FP_SURF, FP_WHEELBASE, U_THR, X_DE, X_DR,
+                                       X_ENG)
 from vehicles.fixedwing.propulsion import jet_thrust_nb, propeller_nb
 from vehicles.integrator import post_step_nb, rk4_finish_nb, rk4_stage_nb, velocity_ned_nb
-from vehicles.layout import (AUX_ON_GROUND, AUX_POWER_W, AUX_TIME_S, ENV_FDIST_D, ENV_FDIST_E,
-                             ENV_FDIST_N, ENV_GRAVITY, ENV_MDIST_X, ENV_MDIST_Y, ENV_MDIST_Z,
+from vehicles.layout import (AUX_ON_GROUND, AUX_POWER_W, AUX_STEER_RATE, AUX_TIME_S,
+                             ENV_FDIST_D, ENV_FDIST_E, ENV_FDIST_N, ENV_GRAVITY, ENV_MDIST_X, ENV_MDIST_Y, ENV_MDIST_Z,
                              ENV_RHO, ENV_VOLT, ENV_WIND_D, ENV_WIND_E, ENV_WIND_N, P_GROUND_D,
                              P_GROUND_MODE, P_J, P_JINV, P_MASS, X_PD)
 from vehicles.rigid_body import rigid_body_derivatives_nb
@@ -100,6 +111,8 @@ def fixedwing_derivatives_nb(x: np.ndarray, u: np.ndarray, env: np.ndarray, p: n
         my += tbl[i, E_Z] * t
         mz -= tbl[i, E_Y] * t
         mx -= p[FP_PROP_SPIN] * torque_each * tbl[i, E_FAIL]
+    # a launcher (catapult, bungee, throwing hand) pushes along body x while the host says
+    fx += mass * p[FP_LAUNCH]
     # gravity and disturbance force (NED) into body axes
     mg = mass * env[ENV_GRAVITY]
     dn, de_, dd = env[ENV_FDIST_N], env[ENV_FDIST_E], env[ENV_FDIST_D]
@@ -147,14 +160,26 @@ def fixedwing_power_nb(x: np.ndarray, env: np.ndarray, p: np.ndarray, tbl: np.nd
 
 
 @njit(cache=True)
+def steer_rate_nb(x: np.ndarray, p: np.ndarray) -> float:
+    """Yaw rate (rad/s, body z) the steered wheel imposes rolling at the state's speed."""
+    if p[FP_STEER_MAX] <= 0.0:
+        return 0.0
+    lim = p[FP_SURF + 6]
+    delta = p[FP_STEER_MAX] * _clip(x[X_DR], -lim, lim) / lim
+    return -x[3] * math.tan(delta) / p[FP_WHEELBASE]
+
+
+@njit(cache=True)
 def _rolling_friction_nb(x: np.ndarray, x0: np.ndarray, aux: np.ndarray, p: np.ndarray,
                          gravity: float, dt: float) -> None:
-    """On the wheels, slow the along-track speed by mu g dt; a wheel that ends the step
-    stopped has not rolled (static friction holds the position of the step's start)."""
+    """On the wheels, slow the along-track speed by (mu_roll + brake mu_brake) g dt; a
+    wheel that ends the step stopped has not rolled (static friction holds the position
+    of the step's start)."""
     if aux[AUX_ON_GROUND] == 0.0 or p[P_GROUND_MODE] != 1.0:
         return
     sp = math.sqrt(x[3] * x[3] + x[5] * x[5])
-    f = sp - p[FP_ROLL_MU] * gravity * dt
+    mu = p[FP_ROLL_MU] + _clip(p[FP_BRAKE], 0.0, 1.0) * p[FP_BRAKE_MU]
+    f = sp - mu * gravity * dt
     if f > 0.0:
         x[3] *= f / sp
         x[5] *= f / sp
@@ -187,6 +212,7 @@ def fixedwing_step_nb(x: np.ndarray, u: np.ndarray, env: np.ndarray, p: np.ndarr
         fixedwing_derivatives_nb(xs, u, env, p, tbl, k4)
         rk4_finish_nb(x, k1, k2, k3, k4, dt)
         x[X_ENG] = _clip(x[X_ENG], 0.0, 1.0)
+        aux[AUX_STEER_RATE] = steer_rate_nb(x, p)
         post_step_nb(x, aux, p, x0, vn0, ve0, vd0, env[ENV_GRAVITY], dt)
         _rolling_friction_nb(x, x0, aux, p, env[ENV_GRAVITY], dt)
         aux[AUX_POWER_W] = fixedwing_power_nb(x, env, p, tbl)

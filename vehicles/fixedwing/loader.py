@@ -18,7 +18,13 @@ Layout (see ``vehicles/data/learjet24.toml`` and ``aerosonde.toml``)::
     [propulsion]  type = "jet" (static_thrust, density_exponent, CTxu, tau_s)
                   or "electric" (diameter, kv_rpm_per_v, resistance_ohm, no_load_current_a,
                   ct = [CT0, CT1, CT2], cq = [...], tau_s, spin);  [[propulsion.engines]] position
-    [battery], [ground]
+    [battery]
+    [ground]      crash_speed_m_s, crash_tilt_deg, rolling_friction, brake_friction,
+                  nosewheel_steer (deg|rad, at full rudder), wheelbase (m|ft)
+    [launch]      method = "hand"|"bungee"|"catapult", accel_m_s2, duration_s (optional:
+                  a launched aircraft; defaults per method as ArduPilot SIM_Plane's frames)
+    [start]       airborne = true, reason = "..." (optional: starts in trimmed flight at
+                  the condition; a ground start is refused)
 """
 from __future__ import annotations
 
@@ -27,9 +33,10 @@ import math
 from skyloop.errors import ParameterError
 from vehicles.atmosphere import G0_M_S2, isa
 from vehicles.battery import BatterySpec
-from vehicles.fixedwing.spec import (AXES, COEFFICIENT_NAMES, AeroCoefficients, EngineSpec,
-                                     FixedWingGround, FixedWingSpec, FlightCondition, Geometry,
-                                     JetSpec, PropellerSpec, SurfaceSpec)
+from vehicles.fixedwing.spec import (AXES, COEFFICIENT_NAMES, LAUNCH_DEFAULTS, AeroCoefficients,
+                                     EngineSpec, FixedWingGround, FixedWingSpec, FlightCondition,
+                                     Geometry, JetSpec, LaunchSpec, PropellerSpec, StartSpec,
+                                     SurfaceSpec)
 from vehicles.loader import Fields, parse_battery, parse_ground, parse_inertia
 
 FT_M = 0.3048
@@ -191,6 +198,40 @@ def _propulsion(t: Fields, units: _Units, cond: FlightCondition) -> JetSpec | Pr
     return spec
 
 
+def _ground(t: Fields, units: _Units) -> FixedWingGround:
+    friction = t.number("rolling_friction", 0.02, min_value=0.0, max_value=1.0)
+    brake = t.number("brake_friction", 0.0, min_value=0.0, max_value=1.0)
+    steer = units.get(t, "nosewheel_steer", ANGLE, 0.0, min_value=0.0)
+    if steer >= math.radians(80.0):
+        raise t.error("nosewheel_steer_deg", f"expected less than 80 deg, got {math.degrees(steer):.1f}")
+    wheelbase = units.get(t, "wheelbase", LENGTH, 1.0, positive=True)
+    for key in ("rolling_friction", "brake_friction", "nosewheel_steer_deg", "nosewheel_steer_rad",
+                "wheelbase_m", "wheelbase_ft"):
+        t.used.add(key)
+    crash = parse_ground(t)
+    return FixedWingGround(crash, friction, brake, steer, wheelbase)
+
+
+def _launch(t: Fields) -> LaunchSpec:
+    method = t.string("method")
+    if method not in LAUNCH_DEFAULTS:
+        raise t.error("method", f"expected one of {sorted(LAUNCH_DEFAULTS)}, got {method!r}")
+    accel, duration = LAUNCH_DEFAULTS[method]
+    spec = LaunchSpec(method, t.number("accel_m_s2", accel, positive=True, max_value=100.0),
+                      t.number("duration_s", duration, positive=True, max_value=30.0))
+    t.check_unknown()
+    return spec
+
+
+def _start(t: Fields) -> StartSpec:
+    raw = t.raw("airborne", False)
+    if not isinstance(raw, bool):
+        raise t.error("airborne", f"expected true or false, got {raw!r}")
+    spec = StartSpec(raw, t.string("reason", ""))
+    t.check_unknown()
+    return spec
+
+
 def parse_fixedwing(root: Fields, stem: str) -> FixedWingSpec:
     """Build a :class:`FixedWingSpec` from a parsed TOML document (see module doc)."""
     units = _Units()
@@ -204,15 +245,15 @@ def parse_fixedwing(root: Fields, stem: str) -> FixedWingSpec:
     surfaces.check_unknown()
     propulsion = _propulsion(root.table("propulsion"), units, cond)
     battery = parse_battery(root.table("battery")) if root.has("battery") else BatterySpec()
-    gtab = root.table("ground", required=False)
-    friction = gtab.number("rolling_friction", 0.02, min_value=0.0, max_value=1.0)
-    crash = parse_ground(gtab)
+    ground = _ground(root.table("ground", required=False), units)
+    launch = _launch(root.table("launch")) if root.has("launch") else None
+    start = _start(root.table("start")) if root.has("start") else StartSpec()
     spec = FixedWingSpec(
         name=root.string("name", stem), description=root.string("description", ""),
         source=root.string("source", ""), mass_kg=mass, inertia_kg_m2=inertia,
         geometry=geometry, condition=cond, aero=aero, elevator=elevator, aileron=aileron,
-        rudder=rudder, propulsion=propulsion, battery=battery,
-        ground=FixedWingGround(crash, friction), source_values=tuple(units.source),
+        rudder=rudder, propulsion=propulsion, battery=battery, ground=ground, launch=launch,
+        start=start, source_values=tuple(units.source),
         file=root.file)
     root.string("kind")
     root.check_unknown()

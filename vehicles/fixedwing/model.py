@@ -16,13 +16,14 @@ import numpy as np
 
 from vehicles.fixedwing.dynamics import (fixedwing_derivatives_nb, fixedwing_power_nb,
                                          fixedwing_step_nb)
-from vehicles.fixedwing.params import (E_FAIL, E_X, E_Z, FP_ALPHA_REF, FP_B, FP_CBAR,
-                                       FP_COEF, FP_ENG_KIND, FP_ENG_TAU, FP_JET_KRHO, FP_JET_KV,
-                                       FP_JET_T0, FP_PROP_CQ, FP_PROP_CT, FP_PROP_D, FP_PROP_I0,
-                                       FP_PROP_KQ, FP_PROP_KV, FP_PROP_R, FP_PROP_SPIN,
-                                       FP_ROLL_MU, FP_S, FP_STAB_AXES, FP_STALL_A0, FP_STALL_M,
-                                       FP_SURF, FP_VREF, N_ECOL, N_INPUTS, N_PARAMS, N_STATES,
-                                       X_DE, X_ENG)
+from vehicles.fixedwing.params import (E_FAIL, E_X, E_Z, FP_ALPHA_REF, FP_B, FP_BRAKE,
+                                       FP_BRAKE_MU, FP_CBAR, FP_COEF, FP_ENG_KIND, FP_ENG_TAU,
+                                       FP_JET_KRHO, FP_JET_KV, FP_JET_T0, FP_LAUNCH, FP_PROP_CQ,
+                                       FP_PROP_CT, FP_PROP_D, FP_PROP_I0, FP_PROP_KQ, FP_PROP_KV,
+                                       FP_PROP_R, FP_PROP_SPIN, FP_ROLL_MU, FP_S, FP_STAB_AXES,
+                                       FP_STALL_A0, FP_STALL_M, FP_STEER_MAX, FP_SURF, FP_VREF,
+                                       FP_WHEELBASE, N_ECOL, N_INPUTS, N_PARAMS, N_STATES, X_DE,
+                                       X_ENG)
 from vehicles.fixedwing.propulsion import jet_thrust_nb, propeller_nb
 from vehicles.fixedwing.spec import COEFFICIENT_NAMES, FixedWingSpec, JetSpec
 from vehicles.layout import (ENV_RHO, ENV_VOLT, P_CRASH_SPEED, P_CRASH_TILT, P_GROUND_D,
@@ -74,6 +75,9 @@ def pack_fixedwing(spec: FixedWingSpec, ground_d_m: float = 0.0) -> tuple[np.nda
         p[FP_PROP_CQ:FP_PROP_CQ + 3] = prop.cq
         p[FP_PROP_SPIN] = prop.spin
     p[FP_ROLL_MU] = spec.ground.rolling_friction
+    p[FP_BRAKE_MU] = spec.ground.brake_friction
+    p[FP_STEER_MAX] = spec.ground.steer_max_rad
+    p[FP_WHEELBASE] = spec.ground.wheelbase_m
     p[FP_COEF:FP_COEF + len(COEFFICIENT_NAMES)] = [spec.aero.value(n) for n in COEFFICIENT_NAMES]
     tbl = np.zeros((len(prop.engines), N_ECOL))
     for i, e in enumerate(prop.engines):
@@ -113,6 +117,19 @@ class FixedWingModel(SpecModel):
             raise ValueError(f"engine failure multiplier: expected 0..1, got {multiplier}")
         for i in range(table.shape[0]):
             table[i, E_FAIL] = multiplier if (int(mask) >> i) & 1 else 1.0
+
+    def apply_brake(self, params: np.ndarray, level: float) -> None:
+        """Wheel-brake command 0..1 into a parameter array (read by the ground contact)."""
+        if not 0.0 <= level <= 1.0:
+            raise ValueError(f"brake: expected 0..1, got {level}")
+        params[FP_BRAKE] = level
+
+    def apply_launch(self, params: np.ndarray, active: bool) -> None:
+        """Switch the launcher's push (the data file's [launch] acceleration) on or off."""
+        launch = self.spec.launch
+        if active and launch is None:
+            raise ValueError(f"{self.spec.name} has no launcher ([launch] in its data file)")
+        params[FP_LAUNCH] = launch.accel_m_s2 if active else 0.0
 
     def electrical_power_w(self, x: np.ndarray, env: np.ndarray) -> float:
         return float(fixedwing_power_nb(np.ascontiguousarray(x, dtype=float), env, self.params,

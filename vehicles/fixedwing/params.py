@@ -40,19 +40,24 @@ FP_PROP_CT = P_COMMON + 27      # 3: CT0, CT1, CT2
 FP_PROP_CQ = P_COMMON + 30      # 3: CQ0, CQ1, CQ2
 FP_PROP_SPIN = P_COMMON + 33    # +1 clockwise seen from behind
 FP_ROLL_MU = P_COMMON + 34      # rolling friction coefficient
-FP_COEF = P_COMMON + 35         # the aerodynamic coefficients
+FP_BRAKE_MU = P_COMMON + 35     # added friction coefficient at full brake
+FP_BRAKE = P_COMMON + 36        # the brake command now, 0..1 (run-time state, set by the host)
+FP_STEER_MAX = P_COMMON + 37    # nose-wheel deflection at full rudder, rad (0: no steering)
+FP_WHEELBASE = P_COMMON + 38    # distance from the main gear to the steered wheel, m
+FP_LAUNCH = P_COMMON + 39       # launcher acceleration now along body x, m/s^2 (run-time state, set by the host)
+FP_COEF = P_COMMON + 40         # the aerodynamic coefficients
 N_COEF = len(COEFFICIENT_NAMES)
 N_PARAMS = FP_COEF + N_COEF
 
 # coefficient offsets from FP_COEF
 (K_CL0, K_CLA, K_CLAD, K_CLQ, K_CLU, K_CLDE,
- K_CD0, K_CDA, K_CDQ, K_CDU, K_CDDE,
+ K_CD0, K_CDA, K_CDQ, K_CDU, K_CDDE, K_CDK,
  K_CM0, K_CMA, K_CMAD, K_CMQ, K_CMU, K_CMDE, K_CMTU, K_CMTA,
  K_CYB, K_CYP, K_CYR, K_CYDA, K_CYDR,
  K_CLB, K_CLP, K_CLR, K_CLDA, K_CLDR,
- K_CNB, K_CNP, K_CNR, K_CNDA, K_CNDR, K_CNTB) = range(35)
-if N_COEF != 35:
-    raise ImportError(f"fixed-wing coefficient slots: layout has 35, spec lists {N_COEF}")
+ K_CNB, K_CNP, K_CNR, K_CNDA, K_CNDR, K_CNTB) = range(36)
+if N_COEF != 36:
+    raise ImportError(f"fixed-wing coefficient slots: layout has 36, spec lists {N_COEF}")
 
 # --- engine table columns --------------------------------------------------------
 E_X, E_Y, E_Z, E_FAIL = 0, 1, 2, 3

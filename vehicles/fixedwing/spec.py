@@ -27,9 +27,11 @@ from vehicles.spec import GroundSpec
 
 #: longitudinal coefficients, names as in the data files (seed 004's notation):
 #: ``a`` alpha, ``ad`` alpha-dot, ``q`` pitch rate, ``u`` speed (Mach) derivative
-#: ``d(C)/d(u/V1)``, ``de`` elevator, ``T`` thrust-induced ("power") derivatives.
+#: ``d(C)/d(u/V1)``, ``de`` elevator, ``T`` thrust-induced ("power") derivatives;
+#: ``CDk`` the induced-drag factor of a quadratic polar, ``CD += CDk (CL0 + CLa a)^2``
+#: (``1 / (pi e AR)``; ArduPilot SIM_Plane's and last_letter's drag), 0 for a linear polar.
 LONGITUDINAL_COEFFICIENTS = ("CL0", "CLa", "CLad", "CLq", "CLu", "CLde",
-                             "CD0", "CDa", "CDq", "CDu", "CDde",
+                             "CD0", "CDa", "CDq", "CDu", "CDde", "CDk",
                              "Cm0", "Cma", "Cmad", "Cmq", "Cmu", "Cmde", "CmTu", "CmTa")
 #: lateral-directional coefficients: ``b`` sideslip, ``p``/``r`` roll/yaw rate,
 #: ``da`` aileron, ``dr`` rudder.
@@ -63,6 +65,7 @@ class AeroCoefficients:
     CDq: float = 0.0
     CDu: float = 0.0
     CDde: float = 0.0
+    CDk: float = 0.0
     Cm0: float = 0.0
     Cma: float = 0.0
     Cmad: float = 0.0
@@ -229,10 +232,46 @@ class PropellerSpec:
 
 @dataclass(frozen=True)
 class FixedWingGround:
-    """Ground contact (wheels): crash limits plus a constant rolling-friction coefficient."""
+    """Ground contact (wheels, or a skid for a belly-lander): crash limits, rolling
+    friction, wheel brakes and nose-wheel steering.
+
+    Rolling friction decelerates the along-track speed by ``mu g``, with ``mu`` =
+    ``rolling_friction`` + brake command (0..1) x ``brake_friction``.  A steered wheel
+    ``wheelbase_m`` from the main gear turns ``steer_max_rad`` at full rudder (linked to
+    the rudder as on most small aircraft); rolling at ``u`` it yaws the airframe at
+    ``u tan(delta) / wheelbase`` (no skidding: the wheels hold the track).  0 = no steering.
+    """
 
     crash: GroundSpec = field(default_factory=GroundSpec)
     rolling_friction: float = 0.02
+    brake_friction: float = 0.0
+    steer_max_rad: float = 0.0
+    wheelbase_m: float = 1.0
+
+
+#: launch methods (ArduPilot SIM_Plane frame options -catapult, -bungee, -throw) and their
+#: (acceleration m/s^2, duration s) defaults
+LAUNCH_DEFAULTS = {"catapult": (15.0, 2.0), "bungee": (7.0, 4.0), "hand": (25.0, 0.4)}
+
+
+@dataclass(frozen=True)
+class LaunchSpec:
+    """An assisted launch: once triggered, a force of ``mass * accel_m_s2`` along the body
+    x axis for ``duration_s`` (SIM_Plane's launcher model); the aircraft needs no runway."""
+
+    method: str = "hand"
+    accel_m_s2: float = 25.0
+    duration_s: float = 0.4
+
+
+@dataclass(frozen=True)
+class StartSpec:
+    """How a simulation starts the aircraft: on the ground (default), or airborne in
+    trimmed level flight at the data set's flight condition (``airborne``; a data set of
+    derivatives that holds only near its condition, such as seed 004's Learjet)."""
+
+    airborne: bool = False
+    reason: str = ""
 
 
 @dataclass(frozen=True)
@@ -253,6 +292,8 @@ class FixedWingSpec:
     propulsion: JetSpec | PropellerSpec
     battery: BatterySpec = field(default_factory=BatterySpec)
     ground: FixedWingGround = field(default_factory=FixedWingGround)
+    launch: LaunchSpec | None = None
+    start: StartSpec = field(default_factory=StartSpec)
     source_values: tuple[tuple[str, float], ...] = ()
     file: str = ""
     kind: str = "fixedwing"

@@ -1,4 +1,4 @@
-"""Simulated sensors: IMU, barometer, magnetometer, GPS.
+"""Simulated sensors: IMU, barometer, magnetometer, GPS, airspeed (pitot).
 
 Each sensor reads the true state and adds its error model; each draws from its own
 generator of the run (:func:`vehicles.noise.component_rng`), so a run is reproducible
@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 
 from vehicles.geodesy import GeoPoint
 from vehicles.noise import component_rng
+from vehicles.sensors.airspeed import Airspeed, AirspeedSpec
 from vehicles.sensors.baro import Baro, BaroSample, BaroSpec
 from vehicles.sensors.gps import FIX_3D, FIX_NONE, Gps, GpsFix, GpsSpec
 from vehicles.sensors.imu import Imu, ImuSpec
@@ -22,6 +23,7 @@ class SensorSpecs:
     baro: BaroSpec = field(default_factory=BaroSpec)
     mag: MagSpec = field(default_factory=MagSpec)
     gps: GpsSpec = field(default_factory=GpsSpec)
+    airspeed: AirspeedSpec = field(default_factory=AirspeedSpec)
 
 
 @dataclass
@@ -30,14 +32,16 @@ class SensorSuite:
     baro: Baro
     mag: Mag
     gps: Gps
+    airspeed: Airspeed
 
     @staticmethod
     def create(specs: SensorSpecs, home: GeoPoint, seed: int) -> "SensorSuite":
         return SensorSuite(Imu(specs.imu, component_rng(seed, "imu")),
                            Baro(specs.baro, component_rng(seed, "baro")),
                            Mag(specs.mag, home, component_rng(seed, "mag")),
-                           Gps(specs.gps, home, component_rng(seed, "gps")))
+                           Gps(specs.gps, home, component_rng(seed, "gps")),
+                           Airspeed(specs.airspeed, component_rng(seed, "airspeed")))
 
 
-__all__ = ["Baro", "BaroSample", "BaroSpec", "FIX_3D", "FIX_NONE", "Gps", "GpsFix", "GpsSpec",
+__all__ = ["Airspeed", "AirspeedSpec", "Baro", "BaroSample", "BaroSpec", "FIX_3D", "FIX_NONE", "Gps", "GpsFix", "GpsSpec",
            "Imu", "ImuSpec", "Mag", "MagSpec", "SensorSpecs", "SensorSuite"]
