@@ -322,7 +322,8 @@ class ParameterTable:
         self._listeners = [f for f in self._listeners if f != fn]
 
     def fill_gains(self, g, index: dict[str, int]) -> None:
-        """Write every gain-feeding parameter into the fast-loop array ``g``."""
+        """Write every gain-feeding parameter whose slot ``index`` has into the
+        fast-loop array ``g`` (a vehicle room's table has its own gain array too)."""
         for name, d in self.defs.items():
-            if d.gain is not None:
+            if d.gain is not None and d.gain in index:
                 g[index[d.gain]] = self.values[name] * d.scale

@@ -17,6 +17,9 @@ import numpy as np
 
 from autopilot import Airframe, Autopilot, ParameterTable
 from autopilot.copter.airframe import FRAME_CLASS
+from autopilot.plane.airframe import PlaneAirframe
+from autopilot.plane.autopilot import PlaneAutopilot
+from autopilot.plane.params import PLANE_PARAMS
 from autopilot.layout import G_TRUTH
 from autopilot.io import BatteryReading, EventKind, GpsReading, PilotInput, Severity
 from skyloop.errors import SimulationError, VehicleKindError
@@ -24,8 +27,10 @@ from vehicles import DEFAULT_HOME, Aircraft, GeoPoint, WindSpec, load_vehicle, m
 from vehicles.frames import allocation_matrix
 from vehicles.geodesy import geodetic_to_ned
 from vehicles.multirotor import multirotor_step_nb
+from vehicles.atmosphere import RHO0_KG_M3
 from vehicles.sensors import SensorSpecs
 from vehicles.payload import PayloadSpec
+from vehicles.layout import ENV_RHO
 from vehicles.wind import W_CURSOR, W_W20
 from sitl.devices import SimDevices
 from sitl.fastpath import physics_imu_nb, tick_nb
@@ -55,16 +60,27 @@ def airframe_from_spec(spec) -> Airframe:
                     motor_voltage_v=prop.voltage_nominal_v)
 
 
+def plane_airframe_from_spec(spec) -> PlaneAirframe:
+    """What the plane autopilot is told about an aircraft."""
+    launch = spec.launch.method if spec.launch is not None else ""
+    return PlaneAirframe(name=spec.name, battery_cells=spec.battery.cells,
+                         battery_capacity_mah=spec.battery.capacity_ah * 1000.0, launch=launch)
+
+
 def flyable_spec(vehicle: str):
     """The vehicle's spec (name or .toml path), if the internal autopilot can fly it:
-    a clear error for a bad vehicle file, and VehicleKindError for an aircraft."""
+    a clear error for a bad vehicle file, and VehicleKindError for a kind it cannot fly
+    or an aircraft whose data hold only in the air (it has no ground start)."""
     spec = load_vehicle(vehicle)
-    if spec.kind != "multirotor":
+    if spec.kind == "fixedwing" and spec.start.airborne:
+        raise VehicleKindError(
+            f"{spec.name} cannot start on the ground: {spec.start.reason or 'its data file says it starts airborne'}; "
+            f"the simulator has no airborne start yet, so fly it open-loop with `skyloop response "
+            f"--vehicle {spec.name} --nonlinear`")
+    if spec.kind not in ("multirotor", "fixedwing"):
         raise VehicleKindError(
             f"{spec.name} is a {KIND_NAMES.get(spec.kind, spec.kind)}: the internal autopilot (and "
-            f"so run/fly/bench) flies multirotors only; fly it open-loop with `skyloop "
-            f"response --vehicle {spec.name} --nonlinear`, or analyse it with trim, "
-            f"linearize, modes, sweep and design")
+            f"so run/fly/bench) flies multirotors and fixed-wing aircraft only")
     return spec
 
 
@@ -105,11 +121,17 @@ class Simulation:
         self.aircraft = Aircraft(self.model, home=cfg.home, wind=cfg.wind, seed=cfg.seed,
                                  physics_rate_hz=cfg.physics_rate_hz,
                                  battery_drain=cfg.battery_drain, sensors=cfg.sensors)
-        self.airframe = airframe_from_spec(self.spec)
-        params = table if table is not None else ParameterTable.for_vehicle(self.spec.name)
+        self.is_plane = self.spec.kind == "fixedwing"
+        if self.is_plane:
+            self.airframe = plane_airframe_from_spec(self.spec)
+            params = table if table is not None else ParameterTable.for_vehicle(self.spec.name, PLANE_PARAMS)
+        else:
+            self.airframe = airframe_from_spec(self.spec)
+            params = table if table is not None else ParameterTable.for_vehicle(self.spec.name)
         for name, value in cfg.params.items():
             params.set(name, value)
-        self.autopilot = Autopilot(self.airframe, params)
+        self.autopilot = self._new_autopilot(params)
+        self.airspeed_period_us = _period_us(self.aircraft.sensors.airspeed.spec.rate_hz, "airspeed")
         self.ap_period_us = _period_us(cfg.autopilot_rate_hz, "autopilot")
         self.baro_period_us = _period_us(cfg.baro_rate_hz, "barometer")
         self.mag_period_us = _period_us(cfg.mag_rate_hz, "magnetometer")
@@ -127,7 +149,27 @@ class Simulation:
         self._fused = cfg.fast_path and self.model.step_kernel is multirotor_step_nb
         self._split_at_us = self.ap_period_us          # the first tick samples every sensor
         self._gps_due_s = math.inf
-        self.devices = SimDevices(self, cfg.payload if cfg.payload is not None else self.spec.payload)
+        self.devices = SimDevices(self, cfg.payload if cfg.payload is not None else getattr(self.spec, "payload", None))
+
+    def _new_autopilot(self, params: ParameterTable, time_s: float = 0.0):
+        if self.is_plane:
+            return PlaneAutopilot(self.airframe, params, time_s=time_s)
+        return Autopilot(self.airframe, params, time_s=time_s)
+
+    def _apply_outputs(self, out: np.ndarray) -> None:
+        """The autopilot's outputs to the actuators: motor commands (multirotor), or
+        servo pulses and the wheel brake (aircraft)."""
+        if self.is_plane:
+            self.aircraft.set_pwm(out)
+            self.aircraft.set_brake(self.autopilot.brake)
+        else:
+            self.aircraft.u[:] = out
+
+    def launch(self) -> None:
+        """Throw / catapult / bungee the aircraft now (its data file's [launch])."""
+        if not self.is_plane or self.spec.launch is None:
+            raise SimulationError(f"{self.spec.name} has no launcher")
+        self.aircraft.launch()
 
     # ------------------------------------------------------------------ running
     def tick(self) -> None:
@@ -221,7 +263,7 @@ class Simulation:
         imu = ac.sensors.imu.sample(ac.x, ac.aux, dt)
         self.autopilot.set_imu(imu[0:3], imu[3:6], dt)
         self._slow_sensors(t_us)
-        ac.u[:] = self.autopilot.tick()
+        self._apply_outputs(self.autopilot.tick())
 
     def _slow_sensors(self, t_us: int) -> None:
         """Barometer, magnetometer, GPS, battery monitor and pilot input due at ``t_us``."""
@@ -240,6 +282,11 @@ class Simulation:
             ap.set_gps(GpsReading(fix.time_s, fix.fix_type, fix.position.lat_deg, fix.position.lon_deg,
                                   fix.position.alt_m, fix.vel_ned_m_s, fix.satellites, fix.h_acc_m,
                                   sensors.gps.spec.lag_s, fix.v_acc_m, fix.speed_acc_m_s, fix.hdop))
+        if self.is_plane and t_us % self.airspeed_period_us == 0:
+            rho = float(ac.env[ENV_RHO])
+            wind_body = ac.dcm.T @ ac.env[0:3]
+            dp = sensors.airspeed.pressure_pa(float(ac.x[3] - wind_body[0]), rho)
+            ap.set_airspeed(dp, math.sqrt(RHO0_KG_M3 / rho))
         if t_us % self.batt_period_us == 0:
             b = ac.battery_state
             ap.set_battery(BatteryReading(b["voltage_v"], b["current_a"], b["used_ah"] * 1000.0))
@@ -285,7 +332,7 @@ class Simulation:
         if old.armed:
             raise SimulationError("the autopilot cannot reboot while armed")
         old.detach()
-        new = Autopilot(self.airframe, old.params, time_s=old.time_s)
+        new = self._new_autopilot(old.params, old.time_s)
         for fn in old.event_listeners:
             new.on_event(fn)
         new.set_pilot(self.pilot)

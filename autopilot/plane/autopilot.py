@@ -1,0 +1,444 @@
+"""The fixed-wing autopilot: sensors in, servo pulses out, commands and events at its
+edge -- the host interface of :class:`autopilot.copter.autopilot.Autopilot`, so the same
+simulator loop drives it.
+
+The numba fast loop (:mod:`autopilot.plane.fastloop`) runs every IMU sample; every
+``slow_divider``-th (50 Hz) the Python layer runs: airspeed, flight mode, mission,
+landing state.  Times are simulation times.  :meth:`tick` returns the four servo pulses
+(us) in ArduPlane's channel order (1 aileron, 2 elevator, 3 throttle, 4 rudder).
+"""
+from __future__ import annotations
+
+import logging
+import math
+
+import numpy as np
+
+from autopilot.devices import Devices
+from autopilot.ekf.filter import MAG_DELAY_S
+from autopilot.ekf.layout import FLAG_ATTITUDE, FLAG_CONST_POS_MODE, FLAG_POS_HORIZ_ABS, FLAG_PRED_POS_HORIZ_ABS
+from autopilot.ekf.status import NavFilter
+from autopilot.estimate import euler_of_nb
+from autopilot.io import BatteryReading, Event, EventKind, GpsReading, PilotInput, Result, Severity
+from autopilot.layout import (G, G_TRUTH, M_BARO_ALT, M_BATT_V, M_DECL, M_DT, M_FLAGS, M_GPS_HACC,
+                              M_GPS_LAG, M_GPS_POS, M_GPS_SACC, M_GPS_VACC, M_GPS_VEL, M_IMU, M_MAG,
+                              M_MAG_LAG, M_TAS, N_G, N_MS, N_ST, NEW_BARO, NEW_GPS, NEW_MAG, NEW_TAS,
+                              S_ALIGN_T, S_GPS_OK, S_INIT, S_POS, S_Q, S_TIME, S_VEL, S_WIND)
+from autopilot.location import Location
+from autopilot.mission import Mission, MissionRunner
+from autopilot.params import ParameterTable
+from autopilot.plane.fastloop import plane_fast_loop_nb
+from autopilot.plane.layout import N_PG, N_PSP, N_PST, PG, PP_ARMED, PP_BRAKE, PS_EAS, PS_PWM
+from autopilot.plane.modes import MODE_CLASSES, Mode
+from autopilot.plane.params import PLANE_PARAMS
+
+log = logging.getLogger(__name__)
+TRUTH_EKF_TYPE = 10
+ARSPD_CAL_SAMPLES = 20            # zero-offset calibration at boot (AP_Airspeed: 2 s at 10 Hz)
+ARSPD_FILTER = 0.3                # AP_Airspeed's 0.7/0.3 low-pass of the raw airspeed, per sample
+
+
+class PlaneAutopilot:
+    """An ArduPlane-like autopilot for one aircraft."""
+
+    def __init__(self, airframe, params: ParameterTable | None = None,
+                 slow_divider: int = 8, time_s: float = 0.0) -> None:
+        self.airframe = airframe
+        self.params = params if params is not None else ParameterTable.for_vehicle(airframe.name, PLANE_PARAMS)
+        self.st = np.zeros(N_ST)
+        self.g = np.zeros(N_G)
+        self.ms = np.zeros(N_MS)
+        self.pst = np.zeros(N_PST)
+        self.psp = np.zeros(N_PSP)
+        self.pg = np.zeros(N_PG)
+        self.slow_divider = slow_divider
+        self._ticks = 0
+        self.time_s = float(time_s)
+        self._slow_last_s = float(time_s)
+        self.nav = NavFilter(self.text, fly_forward=True)
+        self.ekf = self.nav.w
+        self.params.fill_gains(self.g, G)
+        self.params.fill_gains(self.pg, PG)
+        self.params.on_change(self._param_changed)
+        self._apply_special_params()
+        self.armed = False
+        self.landed = True
+        self.origin: Location | None = None
+        self.home: Location | None = None
+        self.home_ned = np.zeros(3)
+        self.battery = BatteryReading(0.0, 0.0, 0.0)
+        self.pilot = PilotInput()
+        self.gps: GpsReading | None = None
+        self.last_gcs_heartbeat_s: float | None = None
+        self.events: list[Event] = []
+        self._event_listeners: list = []
+        self.mission = Mission()
+        self.runner = MissionRunner(self)
+        self.failsafe = None
+        self.devices = Devices(self, airframe.n_motors)
+        self.camera, self.mount, self.servos = self.devices.camera, self.devices.mount, self.devices.servos
+        self.truth_state: np.ndarray | None = None
+        self.airspeed_offset_pa: float | None = None
+        self._cal: list[float] = []
+        self.airspeed_m_s = 0.0             # EAS, m/s (filtered, as AP_Airspeed)
+        self.airspeed_healthy = False
+        self.mode_obj = MODE_CLASSES[Mode.MANUAL](self)
+
+    # ------------------------------------------------------------------ parameters
+    def _param_changed(self, name: str, value: float) -> None:
+        d = self.params.defs[name]
+        if d.gain is not None:
+            if d.gain in G:
+                self.g[G[d.gain]] = value * d.scale
+            if d.gain in PG:
+                self.pg[PG[d.gain]] = value * d.scale
+        self._apply_special_params()
+        self.emit(EventKind.PARAM, f"{name} = {value:g}", Severity.DEBUG, {"name": name, "value": value})
+
+    def _apply_special_params(self) -> None:
+        self.g[G_TRUTH] = 1.0 if self.params["AHRS_EKF_TYPE"] == TRUTH_EKF_TYPE else 0.0
+        self.nav.configure(self.params["EK3_GPS_CHECK"], self.params["EK3_CHECK_SCALE"])
+
+    def param_m(self, name: str) -> float:
+        """A centimetre parameter in metres."""
+        return self.params[name] * 0.01
+
+    # ------------------------------------------------------------------ events
+    def emit(self, kind: EventKind, text: str = "", severity: Severity = Severity.INFO,
+             data: dict | None = None) -> None:
+        event = Event(self.time_s, kind, text, severity, data or {})
+        self.events.append(event)
+        for fn in self._event_listeners:
+            fn(event)
+        if severity <= Severity.WARNING:
+            log.info("%.2f %s", self.time_s, text)
+
+    def text(self, text: str, severity: Severity = Severity.INFO) -> None:
+        self.emit(EventKind.TEXT, text, severity)
+
+    def on_event(self, fn) -> None:
+        self._event_listeners.append(fn)
+
+    @property
+    def event_listeners(self) -> tuple:
+        return tuple(self._event_listeners)
+
+    def detach(self) -> None:
+        self.params.remove_listener(self._param_changed)
+
+    def pop_events(self) -> list[Event]:
+        out, self.events = self.events, []
+        return out
+
+    # ------------------------------------------------------------------ sensor input
+    def set_imu(self, gyro_rad_s, accel_m_s2, dt_s: float) -> None:
+        ms = self.ms
+        ms[M_IMU:M_IMU + 3] = gyro_rad_s
+        ms[M_IMU + 3:M_IMU + 6] = accel_m_s2
+        ms[M_DT] = dt_s
+
+    def set_baro(self, pressure_altitude_m: float) -> None:
+        self.ms[M_BARO_ALT] = pressure_altitude_m
+        self.ms[M_FLAGS] = int(self.ms[M_FLAGS]) | NEW_BARO
+
+    def set_mag(self, field_body, declination_rad: float, lag_s: float = MAG_DELAY_S) -> None:
+        self.ms[M_MAG:M_MAG + 3] = field_body
+        self.ms[M_MAG_LAG] = lag_s
+        self.ms[M_DECL] = declination_rad
+        self.ms[M_FLAGS] = int(self.ms[M_FLAGS]) | NEW_MAG
+
+    def set_gps(self, fix: GpsReading) -> None:
+        self.gps = fix
+        if fix.fix_type < 3:
+            return
+        if not self.nav.gps_fix(fix, self.time_s) and self.origin is None:
+            return
+        here = Location(fix.lat_deg, fix.lon_deg, fix.alt_m)
+        if self.origin is None:
+            self.origin = here
+            self.nav.set_origin()
+        n, e, d = self.origin.offset_ned(here)
+        ms = self.ms
+        ms[M_GPS_POS:M_GPS_POS + 3] = (n, e, d)
+        ms[M_GPS_VEL:M_GPS_VEL + 3] = fix.vel_ned_m_s
+        ms[M_GPS_LAG] = fix.lag_s
+        ms[M_GPS_HACC] = fix.h_acc_m
+        ms[M_GPS_VACC] = fix.v_acc_m
+        ms[M_GPS_SACC] = fix.speed_acc_m_s
+        ms[M_FLAGS] = int(ms[M_FLAGS]) | NEW_GPS
+
+    def set_airspeed(self, dp_pa: float, eas2tas: float = 1.0) -> None:
+        """A pitot differential pressure (Pa).  The first samples calibrate the zero offset
+        (AP_Airspeed's calibration at boot, disarmed); then ``EAS = sqrt(ARSPD_RATIO
+        (dp - offset))``, low-passed, to the controllers, and the true airspeed to the EKF."""
+        if not math.isfinite(dp_pa):
+            self.airspeed_healthy = False
+            return
+        if self.airspeed_offset_pa is None:
+            self._cal.append(float(dp_pa))
+            if len(self._cal) >= ARSPD_CAL_SAMPLES:
+                self.airspeed_offset_pa = float(np.mean(self._cal))
+                self.text("Airspeed 1 calibrated")
+            return
+        raw = math.sqrt(max(0.0, dp_pa - self.airspeed_offset_pa) * self.params["ARSPD_RATIO"])
+        self.airspeed_m_s += ARSPD_FILTER * (raw - self.airspeed_m_s)
+        self.airspeed_healthy = True
+        if self.params["ARSPD_USE"] > 0:
+            self.pst[PS_EAS] = self.airspeed_m_s
+        self.ms[M_TAS] = self.airspeed_m_s * eas2tas
+        self.ms[M_FLAGS] = int(self.ms[M_FLAGS]) | NEW_TAS
+
+    def set_battery(self, reading: BatteryReading) -> None:
+        self.battery = reading
+        self.ms[M_BATT_V] = reading.voltage_v
+
+    def set_pilot(self, pilot: PilotInput) -> None:
+        self.pilot = pilot
+
+    def set_truth(self, q, pos_ned, vel_ned) -> None:
+        self.truth_state = np.concatenate([q, pos_ned, vel_ned])
+
+    def gcs_heartbeat(self, time_s: float | None = None) -> None:
+        t = self.time_s if time_s is None else min(float(time_s), self.time_s)
+        if self.last_gcs_heartbeat_s is None or t > self.last_gcs_heartbeat_s:
+            self.last_gcs_heartbeat_s = t
+
+    # ------------------------------------------------------------------ running
+    def tick(self) -> np.ndarray:
+        """One fast-loop step; every slow_divider-th also the modes.  Returns the servo
+        pulses (us), channels 1-4."""
+        self.time_s += self.ms[M_DT]
+        if self.g[G_TRUTH] and self.truth_state is not None:
+            self._write_truth()
+        if self.params["ARSPD_USE"] <= 0 or not self.airspeed_healthy:
+            self.pst[PS_EAS] = self._synthetic_airspeed()
+        plane_fast_loop_nb(self.st, self.g, self.ms, self.ekf, self.pst, self.pg, self.psp)
+        self.ms[M_FLAGS] = 0
+        self._ticks += 1
+        if self._ticks % self.slow_divider == 0:
+            self.slow_update()
+        return self.servo_pwm
+
+    def _synthetic_airspeed(self) -> float:
+        """Airspeed from the ground velocity less the wind estimate (no sensor in use)."""
+        vn, ve, vd = self.st[S_VEL:S_VEL + 3]
+        return float(math.sqrt((vn - self.st[S_WIND]) ** 2 + (ve - self.st[S_WIND + 1]) ** 2 + vd * vd))
+
+    def _write_truth(self) -> None:
+        t = self.truth_state
+        st = self.st
+        st[S_Q:S_Q + 4] = t[0:4]
+        st[S_POS:S_POS + 3] = t[4:7]
+        st[S_VEL:S_VEL + 3] = t[7:10]
+        st[S_TIME] += self.ms[M_DT]
+        st[S_INIT] = 1.0
+        st[S_ALIGN_T] += self.ms[M_DT]
+        st[S_GPS_OK] = 1.0 if (self.gps is not None and self.gps.fix_type >= 3) else 0.0
+
+    def slow_update(self) -> None:
+        dt = self.time_s - self._slow_last_s
+        self._slow_last_s = self.time_s
+        if not self.g[G_TRUTH]:
+            self.nav.set_vehicle_state(self.armed, self.landed, self.time_s)
+            self.nav.drain_events()
+        self.psp[PP_ARMED] = 1.0 if self.armed else 0.0
+        if self.armed:
+            self.mode_obj.update(dt)
+        else:
+            self.psp[PP_BRAKE] = 0.0
+            self.mode_obj.update_disarmed(dt)
+        self.devices.update(dt)
+
+    @property
+    def servo_pwm(self) -> np.ndarray:
+        return self.pst[PS_PWM:PS_PWM + 4]
+
+    @property
+    def motor_commands(self) -> np.ndarray:
+        return self.servo_pwm
+
+    @property
+    def brake(self) -> float:
+        """Wheel-brake demand 0..1 (the host applies it to the wheels)."""
+        return float(self.psp[PP_BRAKE])
+
+    # ------------------------------------------------------------------ estimate
+    @property
+    def position_ned(self) -> np.ndarray:
+        return self.st[S_POS:S_POS + 3].copy()
+
+    @property
+    def velocity_ned(self) -> np.ndarray:
+        return self.st[S_VEL:S_VEL + 3].copy()
+
+    @property
+    def euler(self) -> tuple[float, float, float]:
+        return euler_of_nb(self.st)
+
+    @property
+    def quaternion(self) -> np.ndarray:
+        return self.st[S_Q:S_Q + 4].copy()
+
+    @property
+    def ekf_in_use(self) -> bool:
+        return not self.g[G_TRUTH]
+
+    @property
+    def ekf_flags(self) -> int:
+        if self.g[G_TRUTH]:
+            ok = self.st[S_INIT] > 0.0
+            return (0x33F if self.st[S_GPS_OK] > 0.0 else 0x027) if ok else 0x400
+        return self.nav.flags
+
+    @property
+    def attitude_ok(self) -> bool:
+        if self.g[G_TRUTH]:
+            return self.st[S_INIT] > 0.0 and self.st[S_ALIGN_T] > 1.0
+        return bool(self.nav.flags & FLAG_ATTITUDE)
+
+    @property
+    def position_ok(self) -> bool:
+        if self.origin is None:
+            return False
+        if self.g[G_TRUTH]:
+            return self.attitude_ok and self.st[S_GPS_OK] > 0.0
+        f = self.nav.flags
+        if not self.armed:
+            return bool(f & (FLAG_POS_HORIZ_ABS | FLAG_PRED_POS_HORIZ_ABS))
+        return bool(f & FLAG_POS_HORIZ_ABS) and not f & FLAG_CONST_POS_MODE
+
+    @property
+    def altitude_above_home_m(self) -> float:
+        return float(self.home_ned[2] - self.st[S_POS + 2])
+
+    @property
+    def home_height_m(self) -> float:
+        """Home's height up from the EKF origin, m."""
+        return float(-self.home_ned[2])
+
+    @property
+    def height_m(self) -> float:
+        """Estimated height up from the EKF origin, m (TECS's height)."""
+        return float(-self.st[S_POS + 2])
+
+    @property
+    def location(self) -> Location | None:
+        if self.origin is None:
+            return None
+        n, e, d = self.st[S_POS:S_POS + 3]
+        return self.origin.moved(n, e, d)
+
+    def ned_of(self, loc: Location, relative_alt: bool) -> np.ndarray:
+        n, e, _ = self.origin.offset_ned(loc)
+        down = self.home_ned[2] - loc.alt_m if relative_alt else -(loc.alt_m - self.origin.alt_m)
+        return np.array([n, e, down])
+
+    # ------------------------------------------------------------------ arming
+    def prearm_failures(self) -> list[str]:
+        if self.params["ARMING_CHECK"] == 0:
+            return []
+        out = []
+        if not self.attitude_ok:
+            out.append("AHRS not healthy")
+        elif not self.position_ok:
+            out.append("Need Position Estimate")
+        if self.params["ARSPD_TYPE"] > 0 and self.params["ARSPD_USE"] > 0 and self.airspeed_offset_pa is None:
+            out.append("Airspeed 1 not healthy")
+        refusal = self.mode_obj.arming_refusal()
+        if refusal:
+            out.append(refusal)
+        return out
+
+    def arm(self, force: bool = False) -> Result:
+        if self.armed:
+            return Result.accept()
+        if not force:
+            failures = self.prearm_failures()
+            if failures:
+                for why in failures:
+                    self.text(f"Arm: {why}", Severity.CRITICAL)
+                return Result.deny(failures[0], temporary=True)
+        self.armed = True
+        if self.position_ok:
+            self.set_home_here()
+        self.mode_obj.enter()
+        self.emit(EventKind.ARMED, "Throttle armed", Severity.INFO)
+        return Result.accept()
+
+    def disarm(self, reason: str = "", force: bool = False) -> Result:
+        if not self.armed:
+            return Result.accept()
+        if not force and not self.landed:
+            return Result.deny("vehicle is flying (use force to disarm in the air)")
+        self.armed = False
+        self.psp[PP_ARMED] = 0.0
+        self.emit(EventKind.DISARMED, "Throttle disarmed", Severity.INFO, {"reason": reason})
+        if self.mission.items and self.runner.finished:
+            self.runner.reset()
+        return Result.accept()
+
+    def set_home_here(self) -> None:
+        loc = self.location
+        if loc is None:
+            return
+        self.home = loc
+        self.home_ned = self.position_ned
+        self.emit(EventKind.HOME, "home set", Severity.DEBUG,
+                  {"lat": loc.lat_deg, "lon": loc.lon_deg, "alt": loc.alt_m})
+
+    def set_home(self, loc: Location) -> Result:
+        if self.origin is None:
+            return Result.deny("no position estimate yet", temporary=True)
+        self.home = loc
+        n, e, _ = self.origin.offset_ned(loc)
+        self.home_ned = np.array([n, e, -(loc.alt_m - self.origin.alt_m)])
+        self.emit(EventKind.HOME, "home set", Severity.INFO,
+                  {"lat": loc.lat_deg, "lon": loc.lon_deg, "alt": loc.alt_m})
+        return Result.accept()
+
+    # ------------------------------------------------------------------ modes
+    @property
+    def mode(self) -> Mode:
+        return self.mode_obj.number
+
+    def set_mode(self, mode: Mode | int, reason: str = "") -> Result:
+        try:
+            mode = Mode(int(mode))
+        except ValueError:
+            return Result.deny(f"unknown mode {mode}")
+        if mode not in MODE_CLASSES:
+            return Result.deny(f"mode {mode.name} is not supported")
+        if mode == self.mode:
+            return Result.accept()
+        new = MODE_CLASSES[mode](self)
+        refusal = new.refusal()
+        if refusal:
+            self.text(f"Mode change to {mode.name} failed: {refusal}", Severity.WARNING)
+            return Result.deny(refusal, temporary=True)
+        self.mode_obj.exit()
+        self.mode_obj = new
+        if self.armed:
+            new.enter()
+        self.emit(EventKind.MODE, f"Mode {mode.name}{' (' + reason + ')' if reason else ''}",
+                  Severity.INFO, {"mode": int(mode)})
+        return Result.accept()
+
+    def takeoff(self, alt_m: float) -> Result:
+        """MAV_CMD_NAV_TAKEOFF outside a mission: ArduPlane starts TAKEOFF mode to ``alt_m``."""
+        if not self.armed:
+            return Result.deny("not armed", temporary=True)
+        if not self.landed:
+            return Result.deny("already flying")
+        if not 1.0 <= alt_m <= 1000.0 or not math.isfinite(alt_m):
+            return Result.deny(f"takeoff altitude {alt_m} m out of range 1-1000")
+        self.params.set("TKOFF_ALT", alt_m)
+        return self.set_mode(Mode.TAKEOFF)
+
+    def set_flying(self, flying: bool) -> None:
+        """The mode's judgement of whether the aircraft is in the air (takeoff / landing)."""
+        if flying and self.landed:
+            self.landed = False
+            self.emit(EventKind.TAKEOFF, "takeoff", Severity.DEBUG)
+        elif not flying and not self.landed:
+            self.landed = True
+            self.emit(EventKind.LANDED, "Landed", Severity.DEBUG)
