@@ -26,7 +26,6 @@ from pathlib import Path
 
 import numpy as np
 
-from autopilot import Mode
 from autopilot.io import EventKind
 from autopilot.mission import (NAV_LAND, NAV_RETURN_TO_LAUNCH, NAV_TAKEOFF, NAV_WAYPOINT,
                                RELATIVE_FRAMES, MissionItem)
@@ -41,6 +40,7 @@ from vehicles.geodesy import geodetic_to_ned
 from vehicles.wind import turbulence_level
 
 SAMPLE_EVERY_TICKS = 8        # truth sampled at 50 Hz
+LAUNCH_AFTER_ARMING_S = 2.0   # a launched aircraft is thrown this long after arming
 ESTIMATE_EVERY_SAMPLES = 5    # estimate vs truth at 10 Hz
 
 
@@ -100,7 +100,8 @@ class FlightReport:
 
 
 def _truth_targets(sim: Simulation, items: list[MissionItem], home_true: np.ndarray) -> list[ItemReport]:
-    radius_default = sim.autopilot.param_m("WPNAV_RADIUS")
+    radius_default = (sim.autopilot.params["WP_RADIUS"] if sim.is_plane
+                      else sim.autopilot.param_m("WPNAV_RADIUS"))
     out = []
     for it in items[1:]:
         target = None
@@ -143,7 +144,14 @@ def fly(items: list[MissionItem], config: SimConfig, timeout_s: float = 900.0,
     home_true = sim.aircraft.position_ned
     reports = _truth_targets(sim, items, home_true)
     by_seq = {r.seq: r for r in reports}
-    ap.set_mode(Mode.GUIDED)
+    modes = type(ap.mode)                  # the vehicle family's mode numbers
+    if sim.is_plane:
+        result = ap.set_mode(modes.AUTO)
+        if not result.ok:
+            return FlightReport(config.vehicle, Exit.MODE_REFUSED, reports, 0.0, None, 0.0, sim.time_s,
+                                True, False, notes=[f"AUTO refused: {result.reason}"])
+    else:
+        ap.set_mode(modes.GUIDED)
     armed = ap.arm()
     if fence:
         ap.failsafe.regions = fence_regions(list(fence), ap.home)
@@ -151,12 +159,17 @@ def fly(items: list[MissionItem], config: SimConfig, timeout_s: float = 900.0,
         return FlightReport(config.vehicle, Exit.ARM_REFUSED, reports, 0.0, None, 0.0, sim.time_s,
                             True, False, notes=[f"arming refused: {armed.reason}"])
     nav = ap.mission.nav_items()
-    if nav and nav[0].command != NAV_TAKEOFF:
+    if sim.is_plane:
+        if sim.spec.launch is not None:
+            sim.run_for(LAUNCH_AFTER_ARMING_S)
+            sim.launch()
+            notes.append(f"{sim.spec.launch.method} launch at {sim.time_s:.1f} s")
+    elif nav and nav[0].command != NAV_TAKEOFF:
         alt = next((it.z for it in nav if it.has_position), 10.0)
         ap.takeoff(max(2.0, alt))
         sim.run_until(lambda s: s.autopilot.mode_obj.takeoff_complete, 60.0)
         notes.append(f"mission does not start with NAV_TAKEOFF: took off to {alt:g} m in GUIDED first")
-    result = ap.set_mode(Mode.AUTO)
+    result = ap.set_mode(modes.AUTO)
     if not result.ok:
         return FlightReport(config.vehicle, Exit.MODE_REFUSED, reports, 0.0, None, 0.0, sim.time_s,
                             not ap.armed, False, notes=[f"AUTO refused: {result.reason}"])
@@ -169,6 +182,8 @@ def fly(items: list[MissionItem], config: SimConfig, timeout_s: float = 900.0,
     exit_reason = Exit.TIMEOUT
     errors = EstimateErrors()
     k = 0
+    touchdown = None                     # where an aircraft first touched down
+    ac_touchdowns = sim.aircraft.touchdowns
     while sim.time_us < end_us:
         sim.tick()
         k += 1
@@ -208,17 +223,35 @@ def fly(items: list[MissionItem], config: SimConfig, timeout_s: float = 900.0,
         if not ap.armed:
             exit_reason = Exit.COMPLETED if mission_done or _last_nav_reached(reports) else Exit.LANDED_EARLY
             break
-        if mission_done and not ap.landed and ap.mode == Mode.AUTO:
-            ap.set_mode(Mode.RTL, "mission ended in the air")
+        if touchdown is None and ac_touchdowns != sim.aircraft.touchdowns and sim.time_s - t_arm > 5.0:
+            touchdown = pos.copy()
+        ac_touchdowns = sim.aircraft.touchdowns
+        if mission_done and not ap.landed and ap.mode == modes.AUTO:
+            ap.set_mode(modes.RTL, "mission ended in the air")
             notes.append("mission ended without landing: RTL")
             landing_target = home_true.copy()
     pos = sim.aircraft.position_ned
+    if sim.is_plane and touchdown is not None:
+        pos = touchdown                  # an aircraft lands where it touches down, then rolls
+        notes.append(_touchdown_note(reports, touchdown, landing_target))
     landing_error = float(math.hypot(*(pos[0:2] - landing_target[0:2]))) if not ap.armed else None
     flight_time = sim.time_s - t_arm
     notes += sim.devices.notes
     return FlightReport(config.vehicle, exit_reason, reports, max_tilt, landing_error, flight_time,
                         sim.time_s, not ap.armed, mission_done or _last_nav_reached(reports),
                         events, notes, errors.to_dict())
+
+
+def _touchdown_note(reports: list[ItemReport], touchdown: np.ndarray, land: np.ndarray) -> str:
+    """Touchdown along and across the final approach (from the item before the landing)."""
+    points = [r.target_ned for r in reports if r.target_ned is not None]
+    prev = next((p for p, q in zip(points, points[1:]) if q is not None and math.isnan(q[2])), None)
+    if prev is None:
+        return f"touchdown at N {touchdown[0]:.1f} E {touchdown[1]:.1f}"
+    u = land[0:2] - prev[0:2]
+    u = u / max(float(np.linalg.norm(u)), 1e-6)
+    d = touchdown[0:2] - land[0:2]
+    return f"touchdown {float(d @ u):+.1f} m along, {float(u[0] * d[1] - u[1] * d[0]):+.1f} m across the approach"
 
 
 def _attach_recorder(recorder, sim: Simulation, items: list[MissionItem], config: SimConfig,

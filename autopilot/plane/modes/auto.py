@@ -192,12 +192,18 @@ class Auto(FlightMode):
         if self.task is None:
             return
         self.ap.runner.run_do_commands()
-        if self.task.update(dt) and self.item is not None:
-            landing = isinstance(self.task, Land)
-            self._reached()
-            if landing:
+        if getattr(self, "landed_at", None) is None and self.task.update(dt) and self.item is not None:
+            if isinstance(self.task, Land):
+                # on the runway: the mission is over, the aircraft stays on its wheels
                 self.landed_at = self.ap.time_s
+                self.ap.emit(EventKind.ITEM_REACHED, f"Reached waypoint #{self.item.seq}",
+                             Severity.INFO, {"seq": self.item.seq})
+                self.ap.emit(EventKind.MISSION_DONE, "Mission complete", Severity.INFO)
+                self.ap.runner.finished = True
+            else:
+                self._reached()
         if getattr(self, "landed_at", None) is not None:
+            self.task.update(dt)                     # rollout: brakes on, throttle shut
             delay = self.params["LAND_DISARMDELAY"]
             if delay > 0 and self.ap.time_s - self.landed_at >= delay:
                 self.ap.disarm("landed")

@@ -16,7 +16,8 @@ from autopilot.plane.layout import (PP_BRAKE, PP_FLARE, PP_GROUND, PP_LEVEL, PP_
 
 AIRBORNE_HEIGHT_M = 2.0           # a takeoff counts as airborne this high above its start
 LEVEL_ROLL_LIMIT_RAD = math.radians(5.0)   # ArduPlane LEVEL_ROLL_LIMIT in the flare
-TOUCHDOWN_HEIGHT_M = 0.6          # the flare's estimate this near the land height: on the wheels
+TOUCHDOWN_HEIGHT_M = 0.8          # the flare's estimate this near the land height ...
+TOUCHDOWN_SINK_M_S = 0.15         # ... and no longer sinking: on the wheels
 STOPPED_SPEED_M_S = 1.0           # rollout over
 LAND_EXTEND_M = 500.0             # the landing line goes on beyond the land point
 LOITER_CAPTURE_M = 15.0           # a loiter counts its turns once this near the circle
@@ -196,8 +197,7 @@ class Land(NavTask):
         sink = float(ap.velocity_ned[2])
         if self.phase == "approach":
             sp.leg(self.prev, self.far)
-            frac = min(1.0, to_go / max(self.length, 1.0))
-            sp.tecs(self.land_h + frac * (self.prev_h - self.land_h), self._approach_speed())
+            sp.tecs(self._slope_height(to_go), self._approach_speed())
             flare_alt = self.params["LAND_FLARE_ALT"]
             if h < flare_alt or (sink > 0.1 and h / sink < self.params["LAND_FLARE_SEC"] and h < 2 * flare_alt):
                 self.phase = "flare"
@@ -212,14 +212,14 @@ class Land(NavTask):
             fh = self.params["TECS_FLARE_HGT"]
             k = min(1.0, max(0.0, (h - fh) / max(0.1, self.params["LAND_FLARE_ALT"] - fh)))
             sp.set(PP_SINK_DEM, self.params["TECS_LAND_SINK"] + k * (self.flare_sink - self.params["TECS_LAND_SINK"]))
-            if h < TOUCHDOWN_HEIGHT_M and abs(sink) < 1.5:
+            if h < TOUCHDOWN_HEIGHT_M and sink < TOUCHDOWN_SINK_M_S:
                 self.phase = "rollout"
                 self.touchdown_ne = here.copy()
                 ap.text(f"Touchdown {to_go:.1f}m before the land point" if to_go > 0
                         else f"Touchdown {along - self.length:.1f}m past the land point")
         if self.phase == "rollout":
             sp.clear_phase()
-            sp.angles(0.0, 0.0, 0.0)
+            sp.angles(0.0, math.radians(self.params["LAND_PITCH_DEG"]), 0.0)
             sp.heading(math.atan2(self.unit[1], self.unit[0]) + self._line_correction(here))
             sp.set(PP_GROUND, 1.0)
             sp.set(PP_LEVEL, 1.0)
@@ -231,6 +231,19 @@ class Land(NavTask):
                     ap.text("Land complete")
                 return True
         return False
+
+    def _slope_height(self, to_go: float) -> float:
+        """The glide slope's height at ``to_go`` m before the land point: the line from
+        the approach start to an aim point ``flare_distance`` before the land point and
+        ``aim_height`` above it (AP_Landing_Slope: the flare, LAND_FLARE_SEC at the slope's
+        sink rate and ground speed, then ends at the land point)."""
+        gs = max(self.mode.ground_speed(), 5.0)
+        slope = (self.prev_h - self.land_h) / max(self.length, 1.0)
+        aim_h = max(self.params["LAND_FLARE_SEC"] * slope * gs, 0.5)
+        flare_d = min(gs * self.params["LAND_FLARE_SEC"], self.length / 3.0)
+        run = max(self.length - flare_d, 1.0)
+        frac = (to_go - flare_d) / run
+        return self.land_h + aim_h + frac * (self.prev_h - self.land_h - aim_h)
 
     def _line_correction(self, here) -> float:
         """Steer back onto the runway line (rad): the cross-track over a 30 m lookahead."""
