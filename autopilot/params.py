@@ -95,51 +95,13 @@ DEVICE_PARAMS: tuple[ParamDef, ...] = tuple([
     _p("CHUTE_ALT_MIN", 10, 0, 32000, "m", "no release below this altitude above home (0: any)"),
     _p("CHUTE_SERVO_ON", 1300, 1000, 2000, "PWM", "parachute servo PWM when released"),
     _p("CHUTE_SERVO_OFF", 1100, 1000, 2000, "PWM", "parachute servo PWM when not released"),
-    _p("PLDP_THRESH", 0.9, 0.5, 0.98, "", "payload place: release when thrust falls below this fraction of the descent thrust"),
-    _p("PLDP_RNG_MAX", 0, 0, 100, "m", "payload place: release only below this rangefinder height (0: off)"),
-    _p("PLDP_DELAY", 0, 0, 120, "s", "payload place: wait after the release"),
-    _p("PLDP_SPEED_DN", 0, 0, 5, "m/s", "payload place descent speed (0: LAND_SPEED)"),
-    _p("CIRCLE_RADIUS", 1000, 0, 200000, "cm", "circle radius when a LOITER_TURNS gives none"),
-    _p("CIRCLE_RATE", 20, -90, 90, "deg/s", "circle angular rate (negative: counter-clockwise)"),
 ])
 
 
-PARAMS: tuple[ParamDef, ...] = tuple([
-    # --- attitude ---
-    _p("ATC_ANG_RLL_P", 6.0, 0.0, 20.0, "1/s", "roll angle P", gain="ANG_RLL_P"),
-    _p("ATC_ANG_PIT_P", 6.0, 0.0, 20.0, "1/s", "pitch angle P", gain="ANG_PIT_P"),
-    _p("ATC_ANG_YAW_P", 4.0, 0.0, 20.0, "1/s", "yaw angle P", gain="ANG_YAW_P"),
-    *_axes(),
-    _p("ATC_ACCEL_R_MAX", 110000, 0, 1800000, "cdeg/s/s", "roll acceleration limit", gain="ACCEL_R_MAX", scale=CDEG),
-    _p("ATC_ACCEL_P_MAX", 110000, 0, 1800000, "cdeg/s/s", "pitch acceleration limit", gain="ACCEL_P_MAX", scale=CDEG),
-    _p("ATC_ACCEL_Y_MAX", 27000, 0, 720000, "cdeg/s/s", "yaw acceleration limit", gain="ACCEL_Y_MAX", scale=CDEG),
-    _p("ATC_RATE_R_MAX", 360, 0, 1080, "deg/s", "roll rate limit", gain="RATE_R_MAX", scale=DEG),
-    _p("ATC_RATE_P_MAX", 360, 0, 1080, "deg/s", "pitch rate limit", gain="RATE_P_MAX", scale=DEG),
-    _p("ATC_RATE_Y_MAX", 90, 0, 1080, "deg/s", "yaw rate limit", gain="RATE_Y_MAX", scale=DEG),
-    _p("ATC_INPUT_TC", 0.15, 0.0, 1.0, "s", "attitude input shaping time constant", gain="INPUT_TC"),
-    _p("ANGLE_MAX", 3000, 1000, 8000, "cdeg", "maximum lean angle", gain="ANGLE_MAX", scale=CDEG),
+# what every vehicle has (ArduCopter and ArduPlane alike): the navigation filter, arming,
+# battery, fence, statistics and the mission devices
+COMMON_PARAMS: tuple[ParamDef, ...] = tuple([
     _p("INS_GYRO_FILTER", 40, 0, 256, "Hz", "gyro low-pass for control", gain="GYRO_FILTER"),
-    # --- position ---
-    _p("PSC_POSXY_P", 1.0, 0.0, 5.0, "1/s", "horizontal position P", gain="POSXY_P"),
-    _p("PSC_VELXY_P", 2.0, 0.0, 10.0, "1/s", "horizontal velocity P (m/s^2 per m/s)", gain="VELXY_P"),
-    _p("PSC_VELXY_I", 1.0, 0.0, 10.0, "1/s^2", "horizontal velocity I", gain="VELXY_I"),
-    _p("PSC_VELXY_D", 0.25, 0.0, 2.0, "", "horizontal velocity D", gain="VELXY_D"),
-    _p("PSC_VELXY_FLTD", 5.0, 0.0, 100.0, "Hz", "horizontal velocity D-term low-pass", gain="VELXY_FLTD"),
-    _p("PSC_VELXY_IMAX", 1000, 0, 4500, "cm/s/s", "horizontal velocity integrator limit", gain="VELXY_IMAX", scale=CM),
-    _p("PSC_POSZ_P", 1.0, 0.0, 5.0, "1/s", "vertical position P", gain="POSZ_P"),
-    _p("PSC_VELZ_P", 5.0, 0.0, 20.0, "1/s", "climb-rate P (m/s^2 per m/s)", gain="VELZ_P"),
-    _p("PSC_VELZ_I", 2.0, 0.0, 20.0, "1/s^2", "climb-rate I", gain="VELZ_I"),
-    _p("PSC_VELZ_IMAX", 500, 0, 1000, "cm/s/s", "climb-rate integrator limit", gain="VELZ_IMAX", scale=CM),
-    _p("PILOT_ACCEL_Z", 500, 50, 1000, "cm/s/s", "vertical acceleration limit", gain="ACCZ_MAX", scale=CM),
-    # --- motors ---
-    _p("MOT_SPIN_ARM", 0.10, 0.0, 0.2, "", "motor command when armed on the ground", gain="SPIN_ARM"),
-    _p("MOT_SPIN_MIN", 0.15, 0.0, 0.3, "", "lowest motor command in flight", gain="SPIN_MIN"),
-    _p("MOT_SPIN_MAX", 0.98, 0.9, 1.0, "", "highest motor command", gain="SPIN_MAX"),
-    _p("MOT_THST_EXPO", 1.0, -0.5, 1.0, "", "thrust curve T = (1-e)c + e c^2", gain="THST_EXPO"),
-    _p("MOT_BAT_VOLT_MAX", 14.8, 0.0, 100.0, "V", "voltage at which the thrust curve holds (0: no compensation)", gain="BAT_VOLT_MAX"),
-    _p("MOT_THST_HOVER", 0.35, 0.1, 0.8, "", "collective thrust fraction at hover (learned)", gain="THST_HOVER"),
-    _p("MOT_THR_MIX_MIN", 0.1, 0.1, 0.25, "", "throttle-vs-attitude priority while landing (ArduPilot's throttle mix min)", gain="THR_MIX_MIN"),
-    _p("MOT_HOVER_LEARN", 2, 0, 2, "", "0 off, 1 learn, 2 learn and save", integer=True, gain="HOVER_LEARN"),
     # --- estimator ---
     _p("AHRS_EKF_TYPE", 3, 3, 10, "", "3: EKF3 navigation filter from the sensors, 10: SITL truth (debugging)", integer=True),
     # navigation filter (autopilot.ekf): ArduPilot's EK3_ names, units and Copter defaults
@@ -178,6 +140,68 @@ PARAMS: tuple[ParamDef, ...] = tuple([
     _p("EK3_GPS_CHECK", 31, 0, 255, "", "GPS preflight checks: 0 NSats, 1 HDoP, 2 speed error, 3 position error, 4 yaw error, 5 pos drift, 6 vert speed, 7 horiz speed", integer=True),
     _p("EK3_CHECK_SCALE", 100, 50, 200, "%", "GPS accuracy check scaler", integer=True),
     _p("GPS_DELAY_MS", 0, 0, 250, "ms", "GPS delay (0: the receiver's own)", integer=True, gain="GPS_DELAY"),
+    # --- arming and failsafes ---
+    _p("ARMING_CHECK", 1, 0, 1, "", "1: run pre-arm checks, 0: skip them", integer=True),
+    _p("BATT_CAPACITY", 5000, 0, 100000, "mAh", "battery capacity"),
+    _p("BATT_ARM_VOLT", 0, 0, 100, "V", "minimum voltage to arm (0: BATT_LOW_VOLT)"),
+    _p("BATT_LOW_VOLT", 14.0, 0, 100, "V", "low-battery failsafe voltage (0: off)"),
+    _p("BATT_CRT_VOLT", 13.2, 0, 100, "V", "critical-battery failsafe voltage (0: off)"),
+    _p("BATT_LOW_MAH", 0, 0, 100000, "mAh", "low-battery failsafe remaining capacity (0: off)"),
+    _p("BATT_CRT_MAH", 0, 0, 100000, "mAh", "critical-battery failsafe remaining capacity (0: off)"),
+    _p("BATT_LOW_TIMER", 10, 0, 120, "s", "voltage must stay below the threshold this long", integer=True),
+    _p("BATT_FS_LOW_ACT", 2, 0, 5, "", "low battery action: 0 none, 1 land, 2 RTL, 3 SmartRTL or RTL (RTL), 4 SmartRTL or land (land), 5 terminate", integer=True),
+    _p("BATT_FS_CRT_ACT", 1, 0, 5, "", "critical battery action: as BATT_FS_LOW_ACT", integer=True),
+    _p("RC_FS_TIMEOUT", 1.0, 0.1, 10.0, "s", "RC failsafe this long after the last RC frame"),
+    _p("FENCE_ENABLE", 0, 0, 1, "", "geofence on", integer=True),
+    _p("FENCE_TYPE", 3, 0, 7, "", "bit 0 max altitude, bit 1 circle around home, bit 2 polygon", integer=True),
+    _p("FENCE_ALT_MAX", 100, 10, 1000, "m", "maximum altitude above home"),
+    _p("FENCE_RADIUS", 300, 30, 10000, "m", "maximum distance from home"),
+    _p("FENCE_ACTION", 1, 0, 5, "", "breach action: 0 report only, 1 RTL or land, 2 land, 3 SmartRTL or RTL (RTL), 4 brake or land, 5 SmartRTL or land (land)", integer=True),
+    # --- statistics (AP_Stats) ---
+    _p("STAT_BOOTCNT", 0, 0, 65535, "", "boots since the statistics were reset (counted by the SITL at each boot)", integer=True),
+    _p("STAT_RESET", 1, 0, 2**31 - 1, "", "time the statistics were reset (ArduPilot: seconds since 2016; 0 resets)", integer=True),
+    # --- mission devices: camera, gimbal, outputs, gripper, parachute ---
+    *DEVICE_PARAMS,
+])
+
+# ArduCopter's own: attitude/position controllers, motors, waypoint navigation, the copter
+# failsafes, payload place, circle, frame.  An aircraft's table (autopilot.plane.params) has
+# COMMON_PARAMS and its own, never these.
+COPTER_PARAMS: tuple[ParamDef, ...] = tuple([
+    # --- attitude ---
+    _p("ATC_ANG_RLL_P", 6.0, 0.0, 20.0, "1/s", "roll angle P", gain="ANG_RLL_P"),
+    _p("ATC_ANG_PIT_P", 6.0, 0.0, 20.0, "1/s", "pitch angle P", gain="ANG_PIT_P"),
+    _p("ATC_ANG_YAW_P", 4.0, 0.0, 20.0, "1/s", "yaw angle P", gain="ANG_YAW_P"),
+    *_axes(),
+    _p("ATC_ACCEL_R_MAX", 110000, 0, 1800000, "cdeg/s/s", "roll acceleration limit", gain="ACCEL_R_MAX", scale=CDEG),
+    _p("ATC_ACCEL_P_MAX", 110000, 0, 1800000, "cdeg/s/s", "pitch acceleration limit", gain="ACCEL_P_MAX", scale=CDEG),
+    _p("ATC_ACCEL_Y_MAX", 27000, 0, 720000, "cdeg/s/s", "yaw acceleration limit", gain="ACCEL_Y_MAX", scale=CDEG),
+    _p("ATC_RATE_R_MAX", 360, 0, 1080, "deg/s", "roll rate limit", gain="RATE_R_MAX", scale=DEG),
+    _p("ATC_RATE_P_MAX", 360, 0, 1080, "deg/s", "pitch rate limit", gain="RATE_P_MAX", scale=DEG),
+    _p("ATC_RATE_Y_MAX", 90, 0, 1080, "deg/s", "yaw rate limit", gain="RATE_Y_MAX", scale=DEG),
+    _p("ATC_INPUT_TC", 0.15, 0.0, 1.0, "s", "attitude input shaping time constant", gain="INPUT_TC"),
+    _p("ANGLE_MAX", 3000, 1000, 8000, "cdeg", "maximum lean angle", gain="ANGLE_MAX", scale=CDEG),
+    # --- position ---
+    _p("PSC_POSXY_P", 1.0, 0.0, 5.0, "1/s", "horizontal position P", gain="POSXY_P"),
+    _p("PSC_VELXY_P", 2.0, 0.0, 10.0, "1/s", "horizontal velocity P (m/s^2 per m/s)", gain="VELXY_P"),
+    _p("PSC_VELXY_I", 1.0, 0.0, 10.0, "1/s^2", "horizontal velocity I", gain="VELXY_I"),
+    _p("PSC_VELXY_D", 0.25, 0.0, 2.0, "", "horizontal velocity D", gain="VELXY_D"),
+    _p("PSC_VELXY_FLTD", 5.0, 0.0, 100.0, "Hz", "horizontal velocity D-term low-pass", gain="VELXY_FLTD"),
+    _p("PSC_VELXY_IMAX", 1000, 0, 4500, "cm/s/s", "horizontal velocity integrator limit", gain="VELXY_IMAX", scale=CM),
+    _p("PSC_POSZ_P", 1.0, 0.0, 5.0, "1/s", "vertical position P", gain="POSZ_P"),
+    _p("PSC_VELZ_P", 5.0, 0.0, 20.0, "1/s", "climb-rate P (m/s^2 per m/s)", gain="VELZ_P"),
+    _p("PSC_VELZ_I", 2.0, 0.0, 20.0, "1/s^2", "climb-rate I", gain="VELZ_I"),
+    _p("PSC_VELZ_IMAX", 500, 0, 1000, "cm/s/s", "climb-rate integrator limit", gain="VELZ_IMAX", scale=CM),
+    _p("PILOT_ACCEL_Z", 500, 50, 1000, "cm/s/s", "vertical acceleration limit", gain="ACCZ_MAX", scale=CM),
+    # --- motors ---
+    _p("MOT_SPIN_ARM", 0.10, 0.0, 0.2, "", "motor command when armed on the ground", gain="SPIN_ARM"),
+    _p("MOT_SPIN_MIN", 0.15, 0.0, 0.3, "", "lowest motor command in flight", gain="SPIN_MIN"),
+    _p("MOT_SPIN_MAX", 0.98, 0.9, 1.0, "", "highest motor command", gain="SPIN_MAX"),
+    _p("MOT_THST_EXPO", 1.0, -0.5, 1.0, "", "thrust curve T = (1-e)c + e c^2", gain="THST_EXPO"),
+    _p("MOT_BAT_VOLT_MAX", 14.8, 0.0, 100.0, "V", "voltage at which the thrust curve holds (0: no compensation)", gain="BAT_VOLT_MAX"),
+    _p("MOT_THST_HOVER", 0.35, 0.1, 0.8, "", "collective thrust fraction at hover (learned)", gain="THST_HOVER"),
+    _p("MOT_THR_MIX_MIN", 0.1, 0.1, 0.25, "", "throttle-vs-attitude priority while landing (ArduPilot's throttle mix min)", gain="THR_MIX_MIN"),
+    _p("MOT_HOVER_LEARN", 2, 0, 2, "", "0 off, 1 learn, 2 learn and save", integer=True, gain="HOVER_LEARN"),
     # --- navigation ---
     _p("WPNAV_SPEED", 1000, 20, 2000, "cm/s", "waypoint horizontal speed"),
     _p("WPNAV_SPEED_UP", 250, 10, 1000, "cm/s", "waypoint climb speed"),
@@ -199,40 +223,27 @@ PARAMS: tuple[ParamDef, ...] = tuple([
     _p("LAND_ALT_LOW", 1000, 100, 10000, "cm", "altitude at which the final descent starts"),
     _p("DISARM_DELAY", 10, 0, 127, "s", "auto-disarm after this long landed and idle (0: never)", integer=True),
     _p("AUTO_OPTIONS", 0, 0, 7, "", "bit 0: allow arming in AUTO", integer=True),
-    # --- arming and failsafes ---
-    _p("ARMING_CHECK", 1, 0, 1, "", "1: run pre-arm checks, 0: skip them", integer=True),
-    _p("BATT_CAPACITY", 5000, 0, 100000, "mAh", "battery capacity"),
-    _p("BATT_ARM_VOLT", 0, 0, 100, "V", "minimum voltage to arm (0: BATT_LOW_VOLT)"),
-    _p("BATT_LOW_VOLT", 14.0, 0, 100, "V", "low-battery failsafe voltage (0: off)"),
-    _p("BATT_CRT_VOLT", 13.2, 0, 100, "V", "critical-battery failsafe voltage (0: off)"),
-    _p("BATT_LOW_MAH", 0, 0, 100000, "mAh", "low-battery failsafe remaining capacity (0: off)"),
-    _p("BATT_CRT_MAH", 0, 0, 100000, "mAh", "critical-battery failsafe remaining capacity (0: off)"),
-    _p("BATT_LOW_TIMER", 10, 0, 120, "s", "voltage must stay below the threshold this long", integer=True),
-    _p("BATT_FS_LOW_ACT", 2, 0, 5, "", "low battery action: 0 none, 1 land, 2 RTL, 3 SmartRTL or RTL (RTL), 4 SmartRTL or land (land), 5 terminate", integer=True),
-    _p("BATT_FS_CRT_ACT", 1, 0, 5, "", "critical battery action: as BATT_FS_LOW_ACT", integer=True),
+    # --- copter failsafes ---
     _p("FS_GCS_ENABLE", 0, 0, 5, "", "GCS heartbeat loss action: 0 off (ArduPilot's default), 1 RTL, 2 RTL (removed: continue in AUTO), 3 SmartRTL or RTL (RTL), 4 SmartRTL or land (land), 5 land", integer=True),
     _p("FS_GCS_TIMEOUT", 5, 2, 120, "s", "GCS heartbeat timeout"),
     _p("FS_THR_ENABLE", 1, 0, 5, "", "RC loss action: 0 off, 1 RTL, 2 RTL (continue in AUTO: FS_OPTIONS), 3 land, 4 SmartRTL or RTL (RTL), 5 SmartRTL or land (land)", integer=True),
     _p("FS_THR_VALUE", 975, 910, 1100, "PWM", "throttle pulse below which (three frames) the RC failsafe starts", integer=True),
-    _p("RC_FS_TIMEOUT", 1.0, 0.1, 10.0, "s", "RC failsafe this long after the last RC frame"),
     _p("FS_OPTIONS", 16, 0, 63, "", "bitmask: 1 RC continue in AUTO, 2 GCS continue in AUTO, 4 RC continue in GUIDED, 8 continue landing, 16 GCS continue in pilot-flown modes", integer=True),
     _p("FS_EKF_ACTION", 1, 0, 3, "", "EKF failsafe action: 0 report only, 1 land if the mode needs position, 2 AltHold if it does, 3 land from any mode", integer=True),
     _p("FS_EKF_THRESH", 0.8, 0.0, 1.0, "", "EKF failsafe variance threshold (0.6 strict, 0.8 default, 1.0 relaxed; 0 disables)"),
     _p("FS_EKF_FILT", 5.0, 0.0, 10.0, "Hz", "EKF failsafe variance filter cutoff frequency"),
-    _p("FENCE_ENABLE", 0, 0, 1, "", "geofence on", integer=True),
-    _p("FENCE_TYPE", 3, 0, 7, "", "bit 0 max altitude, bit 1 circle around home, bit 2 polygon", integer=True),
-    _p("FENCE_ALT_MAX", 100, 10, 1000, "m", "maximum altitude above home"),
-    _p("FENCE_RADIUS", 300, 30, 10000, "m", "maximum distance from home"),
-    _p("FENCE_ACTION", 1, 0, 5, "", "breach action: 0 report only, 1 RTL or land, 2 land, 3 SmartRTL or RTL (RTL), 4 brake or land, 5 SmartRTL or land (land)", integer=True),
-    # --- statistics (AP_Stats) ---
-    _p("STAT_BOOTCNT", 0, 0, 65535, "", "boots since the statistics were reset (counted by the SITL at each boot)", integer=True),
-    _p("STAT_RESET", 1, 0, 2**31 - 1, "", "time the statistics were reset (ArduPilot: seconds since 2016; 0 resets)", integer=True),
-    # --- mission devices: camera, gimbal, outputs, gripper, parachute, payload place, circle ---
-    *DEVICE_PARAMS,
+    # --- payload place, circle ---
+    _p("PLDP_THRESH", 0.9, 0.5, 0.98, "", "payload place: release when thrust falls below this fraction of the descent thrust"),
+    _p("PLDP_RNG_MAX", 0, 0, 100, "m", "payload place: release only below this rangefinder height (0: off)"),
+    _p("PLDP_DELAY", 0, 0, 120, "s", "payload place: wait after the release"),
+    _p("PLDP_SPEED_DN", 0, 0, 5, "m/s", "payload place descent speed (0: LAND_SPEED)"),
+    _p("CIRCLE_RADIUS", 1000, 0, 200000, "cm", "circle radius when a LOITER_TURNS gives none"),
+    _p("CIRCLE_RATE", 20, -90, 90, "deg/s", "circle angular rate (negative: counter-clockwise)"),
     # --- frame (fixed by the vehicle) ---
     _p("FRAME_CLASS", 1, 0, 15, "", "1 quad, 2 hexa, 3 octa, 5 Y6 (set by the vehicle)", integer=True),
     _p("FRAME_TYPE", 1, 0, 20, "", "0 plus, 1 X (set by the vehicle)", integer=True),
 ])
+PARAMS: tuple[ParamDef, ...] = COMMON_PARAMS + COPTER_PARAMS     # a copter's table
 PARAM_INDEX: dict[str, ParamDef] = {p.name: p for p in PARAMS}
 assert len(PARAM_INDEX) == len(PARAMS), "duplicate parameter names"
 
@@ -258,8 +269,11 @@ class ParameterTable:
     """Current values of every parameter, with validation and change listeners."""
 
     def __init__(self, overrides: dict[str, float] | None = None,
-                 extra: Iterable[ParamDef] = ()) -> None:
-        self.defs: dict[str, ParamDef] = dict(PARAM_INDEX)
+                 extra: Iterable[ParamDef] = (), base: Iterable[ParamDef] | None = None) -> None:
+        """``base``: the vehicle kind's parameter set (None: a copter's, :data:`PARAMS`);
+        ``extra`` adds to it (the SITL's link and simulation parameters) or replaces a
+        definition of the same name."""
+        self.defs: dict[str, ParamDef] = dict(PARAM_INDEX) if base is None else {d.name: d for d in base}
         for d in extra:
             self.defs[d.name] = d
         self.values: dict[str, float] = {name: d.default for name, d in self.defs.items()}
@@ -270,11 +284,12 @@ class ParameterTable:
             self.defaults[name] = self.values[name]
 
     @staticmethod
-    def for_vehicle(vehicle: str, extra: Iterable[ParamDef] = ()) -> "ParameterTable":
+    def for_vehicle(vehicle: str, extra: Iterable[ParamDef] = (),
+                    base: Iterable[ParamDef] | None = None) -> "ParameterTable":
         """Table with the vehicle's designed defaults (autopilot/defaults/<vehicle>.parm)."""
         path = DEFAULTS_DIR / f"{vehicle}.parm"
         overrides = read_parm_file(path) if path.is_file() else {}
-        return ParameterTable(overrides, extra)
+        return ParameterTable(overrides, extra, base)
 
     def __contains__(self, name: str) -> bool:
         return name in self.defs

@@ -19,7 +19,7 @@ from autopilot import Airframe, Autopilot, ParameterTable
 from autopilot.copter.airframe import FRAME_CLASS
 from autopilot.plane.airframe import PlaneAirframe
 from autopilot.plane.autopilot import PlaneAutopilot
-from autopilot.plane.params import PLANE_PARAMS
+from autopilot.plane.params import plane_table
 from autopilot.layout import G_TRUTH
 from autopilot.io import BatteryReading, EventKind, GpsReading, PilotInput, Severity
 from skyloop.errors import SimulationError, VehicleKindError
@@ -124,7 +124,7 @@ class Simulation:
         self.is_plane = self.spec.kind == "fixedwing"
         if self.is_plane:
             self.airframe = plane_airframe_from_spec(self.spec)
-            params = table if table is not None else ParameterTable.for_vehicle(self.spec.name, PLANE_PARAMS)
+            params = table if table is not None else plane_table(self.spec.name)
         else:
             self.airframe = airframe_from_spec(self.spec)
             params = table if table is not None else ParameterTable.for_vehicle(self.spec.name)

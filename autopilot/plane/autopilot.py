@@ -15,22 +15,17 @@ import math
 import numpy as np
 
 from autopilot.devices import Devices
-from autopilot.ekf.filter import MAG_DELAY_S
-from autopilot.ekf.layout import FLAG_ATTITUDE, FLAG_CONST_POS_MODE, FLAG_POS_HORIZ_ABS, FLAG_PRED_POS_HORIZ_ABS
 from autopilot.ekf.status import NavFilter
-from autopilot.estimate import euler_of_nb
 from autopilot.io import BatteryReading, Event, EventKind, GpsReading, PilotInput, Result, Severity
-from autopilot.layout import (G, G_TRUTH, M_BARO_ALT, M_BATT_V, M_DECL, M_DT, M_FLAGS, M_GPS_HACC,
-                              M_GPS_LAG, M_GPS_POS, M_GPS_SACC, M_GPS_VACC, M_GPS_VEL, M_IMU, M_MAG,
-                              M_MAG_LAG, M_TAS, N_G, N_MS, N_ST, NEW_BARO, NEW_GPS, NEW_MAG, NEW_TAS,
-                              S_ALIGN_T, S_GPS_OK, S_INIT, S_POS, S_Q, S_TIME, S_VEL, S_WIND)
+from autopilot.layout import G, G_TRUTH, M_DT, M_FLAGS, M_TAS, N_G, N_MS, N_ST, NEW_TAS, S_POS, S_VEL, S_WIND
+from autopilot.host import AutopilotHost
 from autopilot.location import Location
 from autopilot.mission import Mission, MissionRunner
 from autopilot.params import ParameterTable
 from autopilot.plane.fastloop import plane_fast_loop_nb
 from autopilot.plane.layout import N_PG, N_PSP, N_PST, PG, PP_ARMED, PP_BRAKE, PS_EAS, PS_PWM
 from autopilot.plane.modes import MODE_CLASSES, Mode
-from autopilot.plane.params import PLANE_PARAMS
+from autopilot.plane.params import plane_table
 
 log = logging.getLogger(__name__)
 TRUTH_EKF_TYPE = 10
@@ -38,13 +33,13 @@ ARSPD_CAL_SAMPLES = 20            # zero-offset calibration at boot (AP_Airspeed
 ARSPD_FILTER = 0.3                # AP_Airspeed's 0.7/0.3 low-pass of the raw airspeed, per sample
 
 
-class PlaneAutopilot:
+class PlaneAutopilot(AutopilotHost):
     """An ArduPlane-like autopilot for one aircraft."""
 
     def __init__(self, airframe, params: ParameterTable | None = None,
                  slow_divider: int = 8, time_s: float = 0.0) -> None:
         self.airframe = airframe
-        self.params = params if params is not None else ParameterTable.for_vehicle(airframe.name, PLANE_PARAMS)
+        self.params = params if params is not None else plane_table(airframe.name)
         self.st = np.zeros(N_ST)
         self.g = np.zeros(N_G)
         self.ms = np.zeros(N_MS)
@@ -99,74 +94,7 @@ class PlaneAutopilot:
         self.g[G_TRUTH] = 1.0 if self.params["AHRS_EKF_TYPE"] == TRUTH_EKF_TYPE else 0.0
         self.nav.configure(self.params["EK3_GPS_CHECK"], self.params["EK3_CHECK_SCALE"])
 
-    def param_m(self, name: str) -> float:
-        """A centimetre parameter in metres."""
-        return self.params[name] * 0.01
-
-    # ------------------------------------------------------------------ events
-    def emit(self, kind: EventKind, text: str = "", severity: Severity = Severity.INFO,
-             data: dict | None = None) -> None:
-        event = Event(self.time_s, kind, text, severity, data or {})
-        self.events.append(event)
-        for fn in self._event_listeners:
-            fn(event)
-        if severity <= Severity.WARNING:
-            log.info("%.2f %s", self.time_s, text)
-
-    def text(self, text: str, severity: Severity = Severity.INFO) -> None:
-        self.emit(EventKind.TEXT, text, severity)
-
-    def on_event(self, fn) -> None:
-        self._event_listeners.append(fn)
-
-    @property
-    def event_listeners(self) -> tuple:
-        return tuple(self._event_listeners)
-
-    def detach(self) -> None:
-        self.params.remove_listener(self._param_changed)
-
-    def pop_events(self) -> list[Event]:
-        out, self.events = self.events, []
-        return out
-
     # ------------------------------------------------------------------ sensor input
-    def set_imu(self, gyro_rad_s, accel_m_s2, dt_s: float) -> None:
-        ms = self.ms
-        ms[M_IMU:M_IMU + 3] = gyro_rad_s
-        ms[M_IMU + 3:M_IMU + 6] = accel_m_s2
-        ms[M_DT] = dt_s
-
-    def set_baro(self, pressure_altitude_m: float) -> None:
-        self.ms[M_BARO_ALT] = pressure_altitude_m
-        self.ms[M_FLAGS] = int(self.ms[M_FLAGS]) | NEW_BARO
-
-    def set_mag(self, field_body, declination_rad: float, lag_s: float = MAG_DELAY_S) -> None:
-        self.ms[M_MAG:M_MAG + 3] = field_body
-        self.ms[M_MAG_LAG] = lag_s
-        self.ms[M_DECL] = declination_rad
-        self.ms[M_FLAGS] = int(self.ms[M_FLAGS]) | NEW_MAG
-
-    def set_gps(self, fix: GpsReading) -> None:
-        self.gps = fix
-        if fix.fix_type < 3:
-            return
-        if not self.nav.gps_fix(fix, self.time_s) and self.origin is None:
-            return
-        here = Location(fix.lat_deg, fix.lon_deg, fix.alt_m)
-        if self.origin is None:
-            self.origin = here
-            self.nav.set_origin()
-        n, e, d = self.origin.offset_ned(here)
-        ms = self.ms
-        ms[M_GPS_POS:M_GPS_POS + 3] = (n, e, d)
-        ms[M_GPS_VEL:M_GPS_VEL + 3] = fix.vel_ned_m_s
-        ms[M_GPS_LAG] = fix.lag_s
-        ms[M_GPS_HACC] = fix.h_acc_m
-        ms[M_GPS_VACC] = fix.v_acc_m
-        ms[M_GPS_SACC] = fix.speed_acc_m_s
-        ms[M_FLAGS] = int(ms[M_FLAGS]) | NEW_GPS
-
     def set_airspeed(self, dp_pa: float, eas2tas: float = 1.0) -> None:
         """A pitot differential pressure (Pa).  The first samples calibrate the zero offset
         (AP_Airspeed's calibration at boot, disarmed); then ``EAS = sqrt(ARSPD_RATIO
@@ -188,21 +116,6 @@ class PlaneAutopilot:
         self.ms[M_TAS] = self.airspeed_m_s * eas2tas
         self.ms[M_FLAGS] = int(self.ms[M_FLAGS]) | NEW_TAS
 
-    def set_battery(self, reading: BatteryReading) -> None:
-        self.battery = reading
-        self.ms[M_BATT_V] = reading.voltage_v
-
-    def set_pilot(self, pilot: PilotInput) -> None:
-        self.pilot = pilot
-
-    def set_truth(self, q, pos_ned, vel_ned) -> None:
-        self.truth_state = np.concatenate([q, pos_ned, vel_ned])
-
-    def gcs_heartbeat(self, time_s: float | None = None) -> None:
-        t = self.time_s if time_s is None else min(float(time_s), self.time_s)
-        if self.last_gcs_heartbeat_s is None or t > self.last_gcs_heartbeat_s:
-            self.last_gcs_heartbeat_s = t
-
     # ------------------------------------------------------------------ running
     def tick(self) -> np.ndarray:
         """One fast-loop step; every slow_divider-th also the modes.  Returns the servo
@@ -223,17 +136,6 @@ class PlaneAutopilot:
         """Airspeed from the ground velocity less the wind estimate (no sensor in use)."""
         vn, ve, vd = self.st[S_VEL:S_VEL + 3]
         return float(math.sqrt((vn - self.st[S_WIND]) ** 2 + (ve - self.st[S_WIND + 1]) ** 2 + vd * vd))
-
-    def _write_truth(self) -> None:
-        t = self.truth_state
-        st = self.st
-        st[S_Q:S_Q + 4] = t[0:4]
-        st[S_POS:S_POS + 3] = t[4:7]
-        st[S_VEL:S_VEL + 3] = t[7:10]
-        st[S_TIME] += self.ms[M_DT]
-        st[S_INIT] = 1.0
-        st[S_ALIGN_T] += self.ms[M_DT]
-        st[S_GPS_OK] = 1.0 if (self.gps is not None and self.gps.fix_type >= 3) else 0.0
 
     def slow_update(self) -> None:
         dt = self.time_s - self._slow_last_s
@@ -264,54 +166,6 @@ class PlaneAutopilot:
 
     # ------------------------------------------------------------------ estimate
     @property
-    def position_ned(self) -> np.ndarray:
-        return self.st[S_POS:S_POS + 3].copy()
-
-    @property
-    def velocity_ned(self) -> np.ndarray:
-        return self.st[S_VEL:S_VEL + 3].copy()
-
-    @property
-    def euler(self) -> tuple[float, float, float]:
-        return euler_of_nb(self.st)
-
-    @property
-    def quaternion(self) -> np.ndarray:
-        return self.st[S_Q:S_Q + 4].copy()
-
-    @property
-    def ekf_in_use(self) -> bool:
-        return not self.g[G_TRUTH]
-
-    @property
-    def ekf_flags(self) -> int:
-        if self.g[G_TRUTH]:
-            ok = self.st[S_INIT] > 0.0
-            return (0x33F if self.st[S_GPS_OK] > 0.0 else 0x027) if ok else 0x400
-        return self.nav.flags
-
-    @property
-    def attitude_ok(self) -> bool:
-        if self.g[G_TRUTH]:
-            return self.st[S_INIT] > 0.0 and self.st[S_ALIGN_T] > 1.0
-        return bool(self.nav.flags & FLAG_ATTITUDE)
-
-    @property
-    def position_ok(self) -> bool:
-        if self.origin is None:
-            return False
-        if self.g[G_TRUTH]:
-            return self.attitude_ok and self.st[S_GPS_OK] > 0.0
-        f = self.nav.flags
-        if not self.armed:
-            return bool(f & (FLAG_POS_HORIZ_ABS | FLAG_PRED_POS_HORIZ_ABS))
-        return bool(f & FLAG_POS_HORIZ_ABS) and not f & FLAG_CONST_POS_MODE
-
-    @property
-    def altitude_above_home_m(self) -> float:
-        return float(self.home_ned[2] - self.st[S_POS + 2])
-
-    @property
     def home_height_m(self) -> float:
         """Home's height up from the EKF origin, m."""
         return float(-self.home_ned[2])
@@ -320,18 +174,6 @@ class PlaneAutopilot:
     def height_m(self) -> float:
         """Estimated height up from the EKF origin, m (TECS's height)."""
         return float(-self.st[S_POS + 2])
-
-    @property
-    def location(self) -> Location | None:
-        if self.origin is None:
-            return None
-        n, e, d = self.st[S_POS:S_POS + 3]
-        return self.origin.moved(n, e, d)
-
-    def ned_of(self, loc: Location, relative_alt: bool) -> np.ndarray:
-        n, e, _ = self.origin.offset_ned(loc)
-        down = self.home_ned[2] - loc.alt_m if relative_alt else -(loc.alt_m - self.origin.alt_m)
-        return np.array([n, e, down])
 
     # ------------------------------------------------------------------ arming
     def prearm_failures(self) -> list[str]:
@@ -375,25 +217,6 @@ class PlaneAutopilot:
         self.emit(EventKind.DISARMED, "Throttle disarmed", Severity.INFO, {"reason": reason})
         if self.mission.items and self.runner.finished:
             self.runner.reset()
-        return Result.accept()
-
-    def set_home_here(self) -> None:
-        loc = self.location
-        if loc is None:
-            return
-        self.home = loc
-        self.home_ned = self.position_ned
-        self.emit(EventKind.HOME, "home set", Severity.DEBUG,
-                  {"lat": loc.lat_deg, "lon": loc.lon_deg, "alt": loc.alt_m})
-
-    def set_home(self, loc: Location) -> Result:
-        if self.origin is None:
-            return Result.deny("no position estimate yet", temporary=True)
-        self.home = loc
-        n, e, _ = self.origin.offset_ned(loc)
-        self.home_ned = np.array([n, e, -(loc.alt_m - self.origin.alt_m)])
-        self.emit(EventKind.HOME, "home set", Severity.INFO,
-                  {"lat": loc.lat_deg, "lon": loc.lon_deg, "alt": loc.alt_m})
         return Result.accept()
 
     # ------------------------------------------------------------------ modes

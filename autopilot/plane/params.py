@@ -1,6 +1,8 @@
 """ArduPlane 4.5's parameters (names, units and defaults as in ArduPlane/Parameters.cpp,
-libraries/APM_Control, AP_TECS and AP_L1_Control), added to the shared table for an
-aircraft.  Per-aircraft defaults (the designed gains, speeds, trim throttle) come from
+libraries/APM_Control, AP_TECS and AP_L1_Control).  An aircraft's table is
+:data:`autopilot.params.COMMON_PARAMS` (navigation filter, arming, battery, fence, devices)
+and these -- none of ArduCopter's own (ATC_, PSC_, MOT_, WPNAV_ ...), as a ground station
+connected to ArduPlane sees.  Per-aircraft defaults (the designed gains, speeds, trim throttle) come from
 ``autopilot/defaults/<aircraft>.parm`` as for the copters.
 
 Where the units are ArduPlane's own odd ones they are kept (centimetres for a few, percent
@@ -10,7 +12,7 @@ error, at SCALING_SPEED (AP_RollController::_get_rate_out).
 """
 from __future__ import annotations
 
-from autopilot.params import DEG, ParamDef, _p
+from autopilot.params import COMMON_PARAMS, DEG, ParamDef, ParameterTable, _p
 
 PCT = 0.01
 
@@ -114,7 +116,23 @@ PLANE_PARAMS: tuple[ParamDef, ...] = tuple([
     _p("FS_GCS_ENABL", 0, 0, 2, "", "GCS failsafe: 1 heartbeat lost, 2 also RSSI", integer=True),
     _p("THR_FAILSAFE", 1, 0, 2, "", "RC throttle failsafe: 0 off, 1 on, 2 report only", integer=True),
     _p("THR_FS_VALUE", 950, 925, 2200, "PWM", "throttle pulse below which the RC failsafe triggers"),
+    # --- ArduPlane's meanings of shared names ---
+    _p("BATT_FS_LOW_ACT", 0, 0, 6, "", "low battery action (ArduPlane): 0 none, 1 RTL, 2 land, 3 terminate, "
+       "4 QLand, 5 parachute, 6 loiter to QLand", integer=True),
+    _p("BATT_FS_CRT_ACT", 0, 0, 6, "", "critical battery action: as BATT_FS_LOW_ACT", integer=True),
+    _p("FENCE_ACTION", 1, 0, 7, "", "breach action (ArduPlane): 0 report only, 1 RTL, 6 guided, "
+       "7 guided with pilot throttle", integer=True),
     # --- outputs ---
     *[_p(f"SERVO{n}_REVERSED", 0, 0, 1, "", f"output {n} reversed", integer=True, gain=f"SERVO{n}_REV")
       for n in range(1, 5)],
 ])
+
+# an aircraft's whole set: the shared parameters with ArduPlane's own (a name in both takes
+# the plane's definition)
+PLANE_TABLE: tuple[ParamDef, ...] = tuple({d.name: d for d in COMMON_PARAMS + PLANE_PARAMS}.values())
+
+
+def plane_table(vehicle: str, extra: tuple[ParamDef, ...] = ()) -> ParameterTable:
+    """The aircraft's parameter table with its designed defaults
+    (``autopilot/defaults/<vehicle>.parm``); ``extra``: the SITL's link/simulation set."""
+    return ParameterTable.for_vehicle(vehicle, extra, base=PLANE_TABLE)
