@@ -8,10 +8,15 @@ Specific energies: potential ``SPE = g h``, kinetic ``SKE = V^2/2`` (V the airsp
   ``STE_dot_max = CLMB_MAX g``, ``STE_dot_min = -SINK_MIN g``, and the feed-forward
   ``TRIM_THROTTLE + STE_dot_dem / K_thr2STE + RLL2THR (1/cos^2 phi - 1)``.  Underspeed
   (below 90 % of AIRSPEED_MIN at full throttle) forces full throttle and speed priority.
-* Pitch: ``SEB = SPE w_h - SKE w_v`` (``w_v = SPDWEIGHT``, ``w_h = 2 - w_v``, each at most
-  1; speed priority ``w_v = 2`` in a takeoff or underspeed; height priority ``w_v = 0`` in
-  the flare), ``theta = (SEB_err + SEB_dot_dem tau + PTCH_DAMP SEB_dot_err + integ) /
-  (V tau g)``, its rate limited by VERT_ACC / V and the result by the pitch limits.
+* Pitch (AP_TECS::_update_pitch of ArduPlane 4.5): ``SEB = SPE w_h - SKE w_v``
+  (``w_v = SPDWEIGHT``, ``w_h = 2 - w_v``, each at most 1; speed priority ``w_v = 2`` in a
+  takeoff or underspeed; in a landing LAND_SPDWGT, or SPDWEIGHT sliding to 0 over the
+  approach; height priority ``w_v = 0`` in the flare); ``SEB_dot_dem = h_dot_dem g w_h +
+  SEB_err / tau`` (within -SINK_MAX g .. CLMB_MAX g), ``theta = (SEB_dot_dem + PTCH_DAMP
+  SEB_dot_err + I_SEB_dot + I_KE) / (V g)`` -- the integrator of the balance-rate error is
+  in energy-rate units, so a change of the time constant (TECS_LAND_TCONST for the whole
+  landing, ArduPlane's is_doing_auto_land) does not step the pitch; its rate limited by
+  VERT_ACC / V and the result by the pitch limits.
 * Demands: the height demand moves at most CLMB_MAX up and SINK_MAX down; the airspeed
   demand at most ``0.5 VERT_ACC`` (AP_TECS's speed-demand slew); the flare follows a
   sink-rate demand with LAND_TCONST.
@@ -28,21 +33,24 @@ from numba import njit
 
 from autopilot.estimate import GRAVITY
 from autopilot.plane.layout import (PG_ARSPD_MAX, PG_ARSPD_MIN, PG_CLMB_MAX, PG_INTEG_GAIN,
-                                    PG_LAND_TCONST, PG_PTCH_DAMP, PG_PTCH_MAX, PG_PTCH_MIN,
+                                    PG_LAND_SPDWGT, PG_LAND_TCONST, PG_PTCH_DAMP, PG_PTCH_MAX, PG_PTCH_MIN,
                                     PG_RLL2THR, PG_SINK_MAX, PG_SINK_MIN, PG_SPD_OMEGA,
                                     PG_SPDWEIGHT, PG_TCONST, PG_TECS_PITCH_MAX,
                                     PG_TECS_PITCH_MIN, PG_THR_DAMP, PG_THR_MAX, PG_THR_MIN,
-                                    PG_TRIM_THROTTLE, PG_VERT_ACC, PP_FLARE, PP_HGT_DEM,
+                                    PG_TRIM_THROTTLE, PG_VERT_ACC, PP_FLARE, PP_HGT_DEM, PP_LAND_FRAC, PP_LANDING,
                                     PP_PITCH_MIN_DEM, PP_SINK_DEM, PP_SPD, PP_SPD_DEM,
                                     PP_THR_MAX_DEM, PP_THR_MIN_DEM, PS_SEB_ERR, PS_SKE,
                                     PS_SKE_DEM, PS_SPE, PS_SPE_DEM, PS_STE_ERR, PS_T_HGT_DEM,
-                                    PS_T_INIT, PS_T_PIT_I, PS_T_PITCH_DEM, PS_T_SPD,
+                                    PS_T_HGT_RATE_FF,
+                                    PS_T_INIT, PS_T_KE_I, PS_T_PIT_I, PS_T_PITCH_DEM, PS_T_SPD,
                                     PS_T_SPD_DEM, PS_T_SPD_RATE, PS_T_THR, PS_T_THR_I,
                                     PS_T_UNDERSPEED, SPD_TAKEOFF)
 
 UNDERSPEED_FRACTION = 0.9      # AP_TECS: underspeed below 0.9 AIRSPEED_MIN at full throttle
 SPEED_SLEW_FRACTION = 0.5      # AP_TECS: the speed demand moves at most 0.5 VERT_ACC
 MIN_SPEED_M_S = 3.0
+HGT_RATE_FF_TAU_S = 0.1       # low-pass of the height demand's rate (5 mode periods)
+INTEG_MARGIN_RAD = math.radians(5.0)   # AP_TECS: the pitch integrator may saturate by 5 deg
 
 
 @njit(cache=True)
@@ -53,6 +61,8 @@ def tecs_reset_nb(pst: np.ndarray, hgt: float, eas: float, pitch: float, thr: fl
     pst[PS_T_SPD_DEM] = eas
     pst[PS_T_SPD_RATE] = 0.0
     pst[PS_T_PIT_I] = 0.0
+    pst[PS_T_KE_I] = 0.0
+    pst[PS_T_HGT_RATE_FF] = 0.0
     pst[PS_T_THR_I] = 0.0
     pst[PS_T_PITCH_DEM] = pitch
     pst[PS_T_THR] = thr
@@ -83,6 +93,9 @@ def tecs_update_nb(pst: np.ndarray, pg: np.ndarray, psp: np.ndarray, hgt: float,
     spd_dot = accel_x + pst[PS_T_SPD_RATE]
     # demands
     flare = psp[PP_FLARE] != 0.0
+    landing = psp[PP_LANDING] != 0.0
+    if landing:
+        tau = pg[PG_LAND_TCONST]
     if flare:
         # the flare: follow a sink rate, LAND_TCONST, from the present height
         rate_dem = -psp[PP_SINK_DEM]
@@ -90,12 +103,21 @@ def tecs_update_nb(pst: np.ndarray, pg: np.ndarray, psp: np.ndarray, hgt: float,
         pst[PS_T_HGT_DEM] = min(pst[PS_T_HGT_DEM], hgt)
         hgt_rate_dem = rate_dem + (pst[PS_T_HGT_DEM] - hgt) / pg[PG_LAND_TCONST]
         tau = pg[PG_LAND_TCONST]
+        hgt_rate_ff = rate_dem
+        pst[PS_T_HGT_RATE_FF] = rate_dem
     else:
         step = psp[PP_HGT_DEM] - pst[PS_T_HGT_DEM]
         step = min(pg[PG_CLMB_MAX] * dt, max(-pg[PG_SINK_MAX] * dt, step))
         pst[PS_T_HGT_DEM] += step
+        # the demand moves in 50 Hz steps (the modes' rate) while TECS runs at the IMU
+        # rate: its rate, low-passed, is the feed-forward (unfiltered, the one-tick spikes
+        # would be clipped by the rate limits below and a descent lose a third of its
+        # feed-forward -- made good by the integrator, then given back at the flare)
         ff = step / dt if dt > 0.0 else 0.0
-        hgt_rate_dem = ff + (pst[PS_T_HGT_DEM] - hgt) / tau
+        a = dt / (dt + HGT_RATE_FF_TAU_S)
+        pst[PS_T_HGT_RATE_FF] += a * (ff - pst[PS_T_HGT_RATE_FF])
+        hgt_rate_ff = pst[PS_T_HGT_RATE_FF]
+        hgt_rate_dem = hgt_rate_ff + (pst[PS_T_HGT_DEM] - hgt) / tau
         hgt_rate_dem = min(pg[PG_CLMB_MAX], max(-pg[PG_SINK_MAX], hgt_rate_dem))
     spd_dem = min(pg[PG_ARSPD_MAX], max(pg[PG_ARSPD_MIN], psp[PP_SPD_DEM]))
     slew = SPEED_SLEW_FRACTION * pg[PG_VERT_ACC] * dt
@@ -136,37 +158,52 @@ def tecs_update_nb(pst: np.ndarray, pg: np.ndarray, psp: np.ndarray, hgt: float,
         pst[PS_T_THR_I] = min(i_hi, max(i_lo, i_new))
         thr = min(thr_max, max(thr_min, thr_p + pst[PS_T_THR_I]))
     pst[PS_T_THR] = thr
-    # pitch
+    # pitch (AP_TECS 4.5: the balance-rate law, its integrator in energy-rate units)
     w_v = pg[PG_SPDWEIGHT]
     if psp[PP_SPD] == SPD_TAKEOFF or under:
         w_v = 2.0
     elif flare:
         w_v = 0.0
+    elif landing:
+        if pg[PG_LAND_SPDWGT] < 0.0:
+            w_v = pg[PG_SPDWEIGHT] * (1.0 - min(1.0, max(0.0, psp[PP_LAND_FRAC])))
+        else:
+            w_v = pg[PG_LAND_SPDWGT]
     w_h = min(1.0, 2.0 - w_v)
-    if w_v < 2.0:
-        w_v = min(1.0, w_v)
+    w_v = min(1.0, w_v)
     seb_dem = spe_dem * w_h - ske_dem * w_v
-    seb_dot_dem = spe_dot_dem * w_h - ske_dot_dem * w_v
     seb_err = seb_dem - (spe * w_h - ske * w_v)
-    seb_dot_err = seb_dot_dem - (spe_dot * w_h - ske_dot * w_v)
     pst[PS_SEB_ERR] = seb_err
-    gain_inv = spd * tau * GRAVITY
+    seb_dot_dem = hgt_rate_ff * GRAVITY * w_h + seb_err / tau
+    seb_dot_dem = min(pg[PG_CLMB_MAX] * GRAVITY, max(-pg[PG_SINK_MAX] * GRAVITY, seb_dot_dem))
+    seb_dot_err = seb_dot_dem - (spe_dot * w_h - ske_dot * w_v)
+    total = seb_dot_dem + seb_dot_err * pg[PG_PTCH_DAMP]
+    gain_inv = spd * GRAVITY
     hi, lo = _pitch_limits(pg)
+    # the speed-trim integrator may reach a quarter of the normal pitch range (AP_TECS);
+    # from the normal limits, so the flare's raised pitch floor does not cut the trim
+    # it holds and drop the nose at the flare
+    ke_lim = 0.25 * (hi - lo) * gain_inv
     if psp[PP_SPD] == SPD_TAKEOFF:
         lo = max(lo, psp[PP_PITCH_MIN_DEM])
+        total += lo * gain_inv          # zero speed error: the takeoff's pitch
     if flare:
         lo = max(lo, psp[PP_PITCH_MIN_DEM])
-    temp = seb_err + seb_dot_dem * tau + seb_dot_err * pg[PG_PTCH_DAMP]
-    i_new = pst[PS_T_PIT_I] + seb_err * pg[PG_INTEG_GAIN] * dt
-    # the integrator stops where it would push the pitch past its limits
-    i_hi = gain_inv * hi - temp
-    i_lo = gain_inv * lo - temp
-    if i_new > pst[PS_T_PIT_I]:
-        i_new = min(i_new, max(pst[PS_T_PIT_I], i_hi))
+    i_min = gain_inv * (lo - INTEG_MARGIN_RAD) - total
+    i_max = gain_inv * (hi + INTEG_MARGIN_RAD) - total
+    i_range = i_max - i_min
+    delta = min(0.1 * i_range, max(-0.1 * i_range, seb_dot_err * pg[PG_INTEG_GAIN] * dt))
+    unc = (total + pst[PS_T_PIT_I] + delta + pst[PS_T_KE_I]) / gain_inv
+    if (unc > hi and delta > 0.0) or (unc < lo and delta < 0.0):
+        coef = 1.0 - dt / (dt + tau)    # saturated: the integrators fade
+        pst[PS_T_PIT_I] *= coef
+        pst[PS_T_KE_I] *= coef
     else:
-        i_new = max(i_new, min(pst[PS_T_PIT_I], i_lo))
-    pst[PS_T_PIT_I] = i_new
-    theta = (temp + i_new) / gain_inv
+        pst[PS_T_PIT_I] += delta
+        pst[PS_T_KE_I] += (ske - ske_dem) * w_v * dt / tau
+    pst[PS_T_PIT_I] = min(i_max, max(i_min, pst[PS_T_PIT_I]))
+    pst[PS_T_KE_I] = min(ke_lim, max(-ke_lim, pst[PS_T_KE_I]))
+    theta = (total + pst[PS_T_PIT_I] + pst[PS_T_KE_I]) / gain_inv
     theta = min(hi, max(lo, theta))
     dmax = pg[PG_VERT_ACC] / spd * dt
     prev = pst[PS_T_PITCH_DEM]

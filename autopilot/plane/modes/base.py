@@ -15,8 +15,8 @@ import numpy as np
 from autopilot.api import AutopilotApi
 from autopilot.io import Severity
 from autopilot.plane.layout import (NAV_HEADING, NAV_LOITER, NAV_NONE, NAV_WAYPOINT, PP_BRAKE,
-                                    PP_FLARE, PP_GROUND, PP_HEADING, PP_HGT_DEM, PP_LEVEL,
-                                    PP_LOITER_DIR, PP_MANUAL, PP_NAV, PP_NEXT, PP_PITCH,
+                                    PP_FLARE, PP_GROUND, PP_HEADING, PP_HGT_DEM, PP_LAND_FRAC,
+                                    PP_LANDING, PP_LEVEL, PP_LOITER_DIR, PP_MANUAL, PP_NAV, PP_NEXT, PP_PITCH,
                                     PP_PITCH_MIN_DEM, PP_PREV, PP_RADIUS, PP_RESET, PP_ROLL,
                                     PP_ROLL_LIM, PP_SINK_DEM, PP_SPD, PP_SPD_DEM, PP_THR_MAX_DEM,
                                     PP_THR_MIN_DEM, PP_THROTTLE, PP_YAW, SPD_NONE, SPD_TECS)
@@ -61,7 +61,7 @@ class Setpoints:
     def clear_phase(self) -> None:
         p = self.psp
         for k in (PP_LEVEL, PP_GROUND, PP_FLARE, PP_MANUAL, PP_ROLL_LIM, PP_PITCH_MIN_DEM,
-                  PP_THR_MAX_DEM, PP_THR_MIN_DEM, PP_YAW, PP_BRAKE):
+                  PP_THR_MAX_DEM, PP_THR_MIN_DEM, PP_YAW, PP_BRAKE, PP_LANDING, PP_LAND_FRAC):
             p[k] = 0.0
 
     def reset(self) -> None:

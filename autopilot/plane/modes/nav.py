@@ -10,8 +10,8 @@ import numpy as np
 
 from autopilot.io import Severity
 from autopilot.layout import M_IMU
-from autopilot.plane.layout import (PP_BRAKE, PP_FLARE, PP_GROUND, PP_LEVEL, PP_PITCH_MIN_DEM,
-                                    PP_ROLL_LIM, PP_SINK_DEM, PP_THR_MAX_DEM, PS_L1_DIST,
+from autopilot.plane.layout import (PP_BRAKE, PP_FLARE, PP_GROUND, PP_LAND_FRAC, PP_LANDING, PP_LEVEL,
+                                    PP_PITCH_MIN_DEM, PP_ROLL_LIM, PP_SINK_DEM, PP_THR_MAX_DEM, PS_L1_DIST,
                                     SPD_TAKEOFF, SPD_TECS)
 
 AIRBORNE_HEIGHT_M = 2.0           # a takeoff counts as airborne this high above its start
@@ -175,6 +175,7 @@ class Land(NavTask):
         self.far = self.land + self.unit * LAND_EXTEND_M
         self.phase = "approach"
         self.flare_sink = 0.0
+        self.flare_h = 1.0
         self.touchdown_ne: np.ndarray | None = None
         self.stopped_at: float | None = None
 
@@ -195,12 +196,16 @@ class Land(NavTask):
         to_go = max(0.0, self.length - along)
         h = ap.height_m - self.land_h
         sink = float(ap.velocity_ned[2])
+        if self.phase != "rollout":
+            sp.set(PP_LANDING, 1.0)            # TECS: the landing's time constant and speed weight
+            sp.set(PP_LAND_FRAC, along / max(self.length, 1.0))
         if self.phase == "approach":
             sp.leg(self.prev, self.far)
             sp.tecs(self._slope_height(to_go), self._approach_speed())
             flare_alt = self.params["LAND_FLARE_ALT"]
             if h < flare_alt or (sink > 0.1 and h / sink < self.params["LAND_FLARE_SEC"] and h < 2 * flare_alt):
                 self.phase = "flare"
+                self.flare_h = max(h, 0.1)
                 self.flare_sink = max(sink, self.params["TECS_LAND_SINK"])
                 ap.text(f"Flare {h:.1f}m sink={sink:.2f} speed={ap.airspeed_m_s:.1f} dist={to_go:.1f}")
         if self.phase == "flare":
@@ -208,7 +213,11 @@ class Land(NavTask):
             sp.tecs(self.land_h, self._approach_speed())
             sp.set(PP_FLARE, 1.0)
             sp.set(PP_ROLL_LIM, LEVEL_ROLL_LIMIT_RAD)
-            sp.set(PP_PITCH_MIN_DEM, math.radians(self.params["LAND_PITCH_DEG"]))
+            # the pitch floor moves from the normal one to LAND_PITCH_DEG as the height
+            # falls (AP_TECS: p = (h_flare - h) / h_flare)
+            p = min(1.0, max(0.0, (self.flare_h - h) / self.flare_h))
+            floor = self.params["TECS_PITCH_MIN"] or self.params["PTCH_LIM_MIN_DEG"]
+            sp.set(PP_PITCH_MIN_DEM, math.radians((1.0 - p) * floor + p * self.params["LAND_PITCH_DEG"]))
             fh = self.params["TECS_FLARE_HGT"]
             k = min(1.0, max(0.0, (h - fh) / max(0.1, self.params["LAND_FLARE_ALT"] - fh)))
             sp.set(PP_SINK_DEM, self.params["TECS_LAND_SINK"] + k * (self.flare_sink - self.params["TECS_LAND_SINK"]))
@@ -235,12 +244,19 @@ class Land(NavTask):
     def _slope_height(self, to_go: float) -> float:
         """The glide slope's height at ``to_go`` m before the land point: the line from
         the approach start to an aim point ``flare_distance`` before the land point and
-        ``aim_height`` above it (AP_Landing_Slope: the flare, LAND_FLARE_SEC at the slope's
-        sink rate and ground speed, then ends at the land point)."""
-        gs = max(self.mode.ground_speed(), 5.0)
-        slope = (self.prev_h - self.land_h) / max(self.length, 1.0)
-        aim_h = max(self.params["LAND_FLARE_SEC"] * slope * gs, 0.5)
-        flare_d = min(gs * self.params["LAND_FLARE_SEC"], self.length / 3.0)
+        ``aim_height`` above it (AP_Landing::type_slope_setup_landing_glide_slope: the aim
+        height is LAND_FLARE_SEC at the slope's sink rate, at most twice LAND_FLARE_ALT;
+        the flare from it at TECS_LAND_SINK takes aim_height / TECS_LAND_SINK seconds, the
+        flare distance that at the ground speed, at most half the approach)."""
+        gs = max(self.mode.ground_speed(), 0.5)
+        sink_rate = (self.prev_h - self.land_h) / max(0.5, max(self.length, 1.0) / gs)
+        flare_alt = self.params["LAND_FLARE_ALT"]
+        aim_h = self.params["LAND_FLARE_SEC"] * sink_rate
+        if aim_h <= 0.0:
+            aim_h = flare_alt
+        if flare_alt > 0.0:
+            aim_h = min(aim_h, 2.0 * flare_alt)
+        flare_d = min(gs * aim_h / max(self.params["TECS_LAND_SINK"], 0.1), self.length / 2.0)
         run = max(self.length - flare_d, 1.0)
         frac = (to_go - flare_d) / run
         return self.land_h + aim_h + frac * (self.prev_h - self.land_h - aim_h)
