@@ -25,6 +25,8 @@ def load_plan(path: str | Path) -> Plan:
     """Mission, fence and rally lists of a mission file, validated (a WPL file has only a
     mission); MissionError names the problem."""
     path = Path(path)
+    if path.is_dir():
+        raise MissionError(f"{path}: is a directory, not a mission file")
     if not path.is_file():
         raise MissionError(f"{path}: no such mission file")
     plan = _load_qgc_plan(path) if _is_plan(path) else Plan(_load_wpl(path))

@@ -10,9 +10,10 @@ import contextlib
 import importlib
 import logging
 import os
+import signal
 import sys
 
-from skyloop import __version__
+from skyloop import __version__, signals
 from skyloop.errors import SkyloopError
 
 # subcommand -> (handler "module:function", adder "module:function" or None, help)
@@ -55,11 +56,19 @@ def _load(ref: str):
     return getattr(importlib.import_module(module), name)
 
 
+class Parser(argparse.ArgumentParser):
+    """argparse with the error first and short: the message, then where the help is
+    (not the whole usage block before it); subcommand parsers are of this class too."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message}\n(`{self.prog} --help` lists the options)\n")
+
+
 def build_parser(only: str | None = "*") -> argparse.ArgumentParser:
     """The argument parser; ``only``: build the arguments of that command alone ("*" all,
     None none) -- each command's module is imported to add them, and importing all of
     them (python-control, scipy.signal, matplotlib...) would cost `skyloop run` a second."""
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="skyloop", description="MAVLink SITL flight simulator and flight-dynamics toolkit")
     parser.add_argument("--version", action="version", version=f"skyloop {__version__}")
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
@@ -72,6 +81,18 @@ def build_parser(only: str | None = "*") -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    signals.install(redeliver=True)     # first: Ctrl-C during the imports below is an exit 130 too
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        signals.acknowledge()
+        return signals.exit_status(signal.SIGINT)
+    except SystemExit:                  # SIGTERM/SIGQUIT/SIGHUP (and argparse's own exits)
+        signals.acknowledge()
+        raise
+
+
+def _main(argv: list[str] | None) -> int:
     words = sys.argv[1:] if argv is None else argv
     parser = build_parser(next((w for w in words if w in COMMANDS), None))
     args = parser.parse_args(argv)
@@ -86,13 +107,10 @@ def main(argv: list[str] | None = None) -> int:
     except SkyloopError as exc:
         print(f"skyloop {args.command}: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        return 130
     except BrokenPipeError:                 # `skyloop info x.mcap | head`: the reader left
         with contextlib.suppress(OSError):
             sys.stdout = open(os.devnull, "w")
         return 0
-
 
 if __name__ == "__main__":
     sys.exit(main())
