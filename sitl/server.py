@@ -30,7 +30,8 @@ from sitl.mavlink.ftp import FtpService
 from sitl.mavlink.inputs import RC_OVERRIDE_TIMEOUT_S, InputService
 from sitl.mavlink.links import (LOOPBACK, Link, LinkSet, Peer, TcpServerLink, UdpInLink, UdpOutLink,
                                 bind_address, is_loopback)
-from sitl.mavlink.messages import heartbeat, home_position
+from sitl.mavlink.messages import home_position
+from sitl.mavlink.plane import PLANE_BUILDER_BY_ID
 from sitl.mavlink.mission import MissionService
 from sitl.mavlink.params import ParamService, ParamStore
 from sitl.mavlink.signing_key import KeyFile
@@ -38,7 +39,7 @@ from sitl.mavlink.signing_service import SigningService
 from sitl.mavlink.state import VehicleLink
 from sitl.mavlink.streams import Streams
 from sitl.sim_params import LINK_PARAMS, SIM_PARAMS, apply_sim_param
-from sitl.simulation import SimConfig, Simulation, flyable_spec
+from sitl.simulation import SimConfig, Simulation, flyable_spec, vehicle_table
 from autopilot.params import ParameterTable
 from skyloop.errors import LinkError
 from vehicles import DEFAULT_HOME, GeoPoint, WindSpec
@@ -141,7 +142,7 @@ class SitlServer:
         spec = flyable_spec(sim_config.vehicle if sim_config is not None else cfg.vehicle)
         bind = bind_address(cfg.bind)
         table_extra = LINK_PARAMS + SIM_PARAMS
-        params = ParameterTable.for_vehicle(cfg.vehicle, extra=table_extra)
+        params = vehicle_table(cfg.vehicle, extra=table_extra)
         params.set("SYSID_THISMAV", cfg.instance + 1)
         for name, value in cfg.params.items():
             params.set(name, value)
@@ -176,7 +177,7 @@ class SitlServer:
                 apply_sim_param(self.sim, d.name, params[d.name])
         for lk in self.links.links:
             lk.tap = self._tap_out
-        self.streams = Streams(self.link)
+        self.streams = Streams(self.link, PLANE_BUILDER_BY_ID if self.sim.is_plane else None)
         self.params = ParamService(self.link, self.store, self.text, self.broadcast)
         self.missions = MissionService(self.link, self.text, self.broadcast)
         self.boot = RebootSequence(self)
@@ -236,6 +237,10 @@ class SitlServer:
                 self.broadcast(data)
             else:
                 peer.send(data)
+
+    def heartbeat(self) -> bytes:
+        """This vehicle's HEARTBEAT now (a copter's or a plane's, as its streams build it)."""
+        return self.streams.build(M.MAVLINK_MSG_ID_HEARTBEAT)
 
     def send_autopilot_version(self, peer: Peer) -> None:
         uid = 0x5359_4C4F_4F50_0000 + self.cfg.instance
@@ -340,7 +345,7 @@ class SitlServer:
             if ev.text and ev.severity <= Severity.INFO and ev.kind not in SILENT_EVENTS:
                 self.text(None, SEVERITY[ev.severity], ev.text)
         if beat:
-            self.broadcast(heartbeat(self.link))
+            self.broadcast(self.heartbeat())
 
     def _boot_beacon(self) -> BootBeacon:
         from sitl.mavlink.state import MAV_TYPE_BY_NAME

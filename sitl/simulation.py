@@ -84,6 +84,16 @@ def flyable_spec(vehicle: str):
     return spec
 
 
+def vehicle_table(vehicle: str, extra=()) -> ParameterTable:
+    """The parameter table a vehicle (name or .toml path) is flown with: ArduPlane's set
+    for a fixed-wing aircraft, ArduCopter's otherwise; each with the vehicle's designed
+    defaults and ``extra`` (the SITL's link/simulation parameters)."""
+    spec = load_vehicle(vehicle)
+    if spec.kind == "fixedwing":
+        return plane_table(spec.name, tuple(extra))
+    return ParameterTable.for_vehicle(vehicle, extra=extra)
+
+
 @dataclass
 class SimConfig:
     vehicle: str = "quad-x"

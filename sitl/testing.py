@@ -155,7 +155,10 @@ class SitlClient:
     # -- actions ------------------------------------------------------------------------
     def set_mode(self, name: str, timeout: float = 30.0) -> None:
         """Change mode, retrying while it is temporarily refused (e.g. waiting for GPS)."""
-        number = int(Mode[name])
+        mapping = self.mav.mode_mapping()
+        # the vehicle's own names (pymavlink's map for the type its HEARTBEAT gave: ArduPlane's
+        # for a plane), as autotest's change_mode; ArduCopter's before any heartbeat
+        number = int(mapping[name]) if mapping and name in mapping else int(Mode[name])
         end = time.monotonic() + timeout
         while True:
             ack = self.command(M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, number)

@@ -77,6 +77,7 @@ class PlaneAutopilot(AutopilotHost):
         self._cal: list[float] = []
         self.airspeed_m_s = 0.0             # EAS, m/s (filtered, as AP_Airspeed)
         self.airspeed_healthy = False
+        self.differential_pressure_pa = 0.0  # last pitot sample less the zero offset, Pa
         self.mode_obj = MODE_CLASSES[Mode.MANUAL](self)
 
     # ------------------------------------------------------------------ parameters
@@ -108,6 +109,7 @@ class PlaneAutopilot(AutopilotHost):
                 self.airspeed_offset_pa = float(np.mean(self._cal))
                 self.text("Airspeed 1 calibrated")
             return
+        self.differential_pressure_pa = float(dp_pa) - self.airspeed_offset_pa
         raw = math.sqrt(max(0.0, dp_pa - self.airspeed_offset_pa) * self.params["ARSPD_RATIO"])
         self.airspeed_m_s += ARSPD_FILTER * (raw - self.airspeed_m_s)
         self.airspeed_healthy = True

@@ -142,27 +142,28 @@ class CommandService:
         return A if r.ok else FAILED
 
     def land(self, peer, p, frame):
-        return self._mode(peer, Mode.LAND)
+        land = getattr(self.link.modes, "LAND", None)
+        return UNSUPPORTED if land is None else self._mode(peer, land)   # ArduPlane: no LAND mode
 
     def rtl(self, peer, p, frame):
-        return self._mode(peer, Mode.RTL)
+        return self._mode(peer, self.link.modes.RTL)
 
     def mission_start(self, peer, p, frame):
         ap = self.link.ap
         first = int(p[0])
         if first > 0 and not ap.runner.set_current(first):
             return DENIED
-        if ap.mode == Mode.AUTO:
+        if ap.mode == self.link.modes.AUTO:
             ap.mode_obj.enter()
             return A
-        return self._mode(peer, Mode.AUTO)
+        return self._mode(peer, self.link.modes.AUTO)
 
     def set_mission_current(self, peer, p, frame):
         """MAV_CMD_DO_SET_MISSION_CURRENT (what MAVProxy and MAVSDK use for 'set current')."""
         ap = self.link.ap
         if not ap.runner.set_current(int(p[0])):
             return DENIED
-        if ap.mode == Mode.AUTO:
+        if ap.mode == self.link.modes.AUTO:
             ap.mode_obj.enter()
         peer.send(mission_current(self.link))
         return A
@@ -190,7 +191,7 @@ class CommandService:
         if ap.origin is None:
             return TEMP
         change_mode = int(p[1]) & M.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE
-        if ap.mode != Mode.GUIDED and not change_mode:
+        if ap.mode != self.link.modes.GUIDED and not change_mode:
             return DENIED
         loc = self._location(p, frame)
         if loc is None:
@@ -201,7 +202,7 @@ class CommandService:
             return DENIED
         if not destination_within(ap, ap.failsafe.regions, target):
             return FAILED                   # ArduCopter: set_destination refused before any mode change
-        if ap.mode != Mode.GUIDED and self._mode(peer, Mode.GUIDED) != A:
+        if ap.mode != self.link.modes.GUIDED and self._mode(peer, self.link.modes.GUIDED) != A:
             return FAILED
         if math.isfinite(p[0]) and 0 < p[0] <= MAX_SPEED_M_S:
             ap.mode_obj.change_speed(1, p[0])
@@ -312,7 +313,7 @@ class CommandService:
         ap = self.link.ap
         if not (0.0 <= p[0] <= 360.0 and p[3] in (0.0, 1.0)):
             return FAILED
-        if ap.mode != Mode.GUIDED:
+        if ap.mode != self.link.modes.GUIDED:
             return DENIED
         target = math.radians(p[0])
         if p[3] != 0:

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import math
 
-from autopilot import Mode
 from autopilot.location import Location
 from sitl.mavlink.codec import finite, mavlink as M
 from sitl.mavlink.presence import GcsPresence
@@ -67,7 +66,7 @@ class InputService:
         """What takes guided targets: GUIDED, or AUTO's NAV_GUIDED_ENABLE (ArduCopter's
         in_guided_mode), else None."""
         ap = self.link.ap
-        if ap.mode == Mode.GUIDED:
+        if ap.mode == self.link.modes.GUIDED:
             return ap.mode_obj
         return getattr(ap.mode_obj, "guided", None)
 

@@ -285,7 +285,7 @@ def mission_state(link: VehicleLink) -> tuple[int, int, int]:
         state = M.MISSION_STATE_NO_MISSION
     elif ap.runner.finished:
         state = M.MISSION_STATE_COMPLETE
-    elif ap.mode == Mode.AUTO and ap.armed:
+    elif ap.mode == link.modes.AUTO and ap.armed:
         state = M.MISSION_STATE_ACTIVE
     elif ap.runner.nav_seq:
         state = M.MISSION_STATE_PAUSED
@@ -296,7 +296,7 @@ def mission_state(link: VehicleLink) -> tuple[int, int, int]:
 
 def mission_current(link: VehicleLink) -> bytes:
     seq, total, state = mission_state(link)
-    mode = 1 if link.ap.mode == Mode.AUTO else 0
+    mode = 1 if link.ap.mode == link.modes.AUTO else 0
     return link.encoder.mission_current(seq, total, state, mode)
 
 

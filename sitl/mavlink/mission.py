@@ -18,7 +18,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-from autopilot import Mode
 from autopilot.location import Location
 from autopilot.mission import (COMMANDS, FENCE_CIRCLE_INCLUSION, FENCE_POLYGON_INCLUSION, MissionItem,
                                MissionItemError, item_problem, validate, xy_is_latlon, zero_unset_params)
@@ -355,7 +354,7 @@ class MissionService:
     def _set_current(self, peer, msg) -> None:
         ap = self.link.ap
         if ap.runner.set_current(msg.seq):
-            if ap.mode == Mode.AUTO:
+            if ap.mode == self.link.modes.AUTO:
                 ap.mode_obj.enter()
             self.broadcast(mission_current(self.link))
         else:

@@ -65,7 +65,8 @@ class GcsPresence:
         is told ``lookahead_s`` short: the autopilot counts it on in simulation time until
         the next update, so it is never declared lost early."""
         ap = self.link.ap
-        timeout = ap.params["FS_GCS_TIMEOUT"]
+        # ArduPlane has no FS_GCS_TIMEOUT: its GCS failsafe is the long one (FS_LONG_TIMEOUT)
+        timeout = ap.params["FS_GCS_TIMEOUT" if "FS_GCS_TIMEOUT" in ap.params else "FS_LONG_TIMEOUT"]
         now_sim, now_wall = ap.time_s, self.link.wall()
         best = None
         for heard in self.peers.values():

@@ -17,18 +17,21 @@ import logging
 
 from autopilot.copter.airframe import FRAME_CLASS
 from sitl.mavlink.codec import mavlink as M
-from sitl.mavlink.messages import heartbeat
 from sitl.mavlink.mission import fence_regions
 
 log = logging.getLogger(__name__)
 FIRMWARE = "ArduCopter V4.5.7 (skyloop)"    # THISFIRMWARE + git hash, as AP_FWVersion::fw_string
+PLANE_FIRMWARE = "ArduPlane V4.5.7 (skyloop)"
 BOOT_DELAY_S = 2.0                          # link silent while the flight controller restarts
 FRAME_NAMES = {v: k.upper() for k, v in FRAME_CLASS.items()}   # AP_MotorsMatrix::_get_frame_string
 TYPE_NAMES = {0: "PLUS", 1: "X", 2: "V", 3: "H", 4: "VTAIL", 5: "ATAIL", 10: "Y6B", 11: "Y6F"}
 
 
 def banner(link) -> list[str]:
-    """GCS_MAVLINK_Copter::send_banner: the firmware string and "Frame: QUAD/X"."""
+    """GCS_MAVLINK_Copter::send_banner: the firmware string and "Frame: QUAD/X"; a plane
+    says its firmware only (ArduPlane adds no frame line)."""
+    if link.sim.is_plane:
+        return [PLANE_FIRMWARE]
     af = link.sim.airframe
     frame = FRAME_NAMES.get(af.frame_class, "UNKNOWN")
     return [FIRMWARE, f"Frame: {frame}/{TYPE_NAMES.get(af.frame_type, 'UNKNOWN')}"]
@@ -108,4 +111,4 @@ class RebootSequence:
         srv = self.server
         for text in ["Initialising ArduPilot", *banner(srv.link), "ArduPilot Ready"]:
             srv.text(None, M.MAV_SEVERITY_INFO, text)
-        srv.broadcast(heartbeat(srv.link))
+        srv.broadcast(srv.heartbeat())

@@ -11,6 +11,7 @@ import time
 from dataclasses import dataclass, field
 
 from autopilot import Mode
+from autopilot.plane.modes import Mode as PlaneMode
 from sitl.mavlink.codec import Encoder, mavlink
 from sitl.simulation import Simulation
 
@@ -54,7 +55,14 @@ class VehicleLink:
 
     @property
     def mav_type(self) -> int:
-        return MAV_TYPE_BY_NAME.get(self.sim.airframe.mav_type, mavlink.MAV_TYPE_GENERIC)
+        t = self.sim.airframe.mav_type
+        return t if isinstance(t, int) else MAV_TYPE_BY_NAME.get(t, mavlink.MAV_TYPE_GENERIC)
+
+    @property
+    def modes(self):
+        """The flight-mode numbers the vehicle speaks: ArduPlane's for an aircraft,
+        ArduCopter's otherwise (an IntEnum class)."""
+        return PlaneMode if self.sim.is_plane else Mode
 
     def for_us(self, msg) -> bool:
         """Whether a message with target fields is addressed to this vehicle."""
@@ -63,10 +71,9 @@ class VehicleLink:
         return ts in (0, self.sysid) and tc in (0, self.compid, mavlink.MAV_COMP_ID_ALL)
 
     # -- mode numbers ---------------------------------------------------------------
-    @staticmethod
-    def mode_name(number: int) -> str:
+    def mode_name(self, number: int) -> str:
         try:
-            return Mode(number).name
+            return self.modes(number).name
         except ValueError:
             return f"MODE{number}"
 

@@ -72,8 +72,10 @@ def supported(message_id: int) -> bool:
 class Streams:
     """Schedules for every peer; ``due(now)`` yields (peer, packed bytes)."""
 
-    def __init__(self, link) -> None:
+    def __init__(self, link, builders: dict | None = None) -> None:
+        """``builders``: message id -> builder (default the copter's, BUILDER_BY_ID)."""
         self.link = link
+        self.builders = BUILDER_BY_ID if builders is None else builders
         self.schedules: dict[object, Schedule] = {}
 
     def schedule(self, peer) -> Schedule:
@@ -95,7 +97,7 @@ class Streams:
                 if now_us >= t:
                     t = due[mid] = max(t + interval, now_us - interval)
                     if mid not in cache:
-                        cache[mid] = BUILDER_BY_ID[mid](self.link)
+                        cache[mid] = self.builders[mid](self.link)
                     data = cache[mid]
                     if data is not None:
                         yield peer, data
@@ -112,7 +114,7 @@ class Streams:
             sched.set_interval(msg_id(name), interval, now_us)
 
     def build(self, message_id: int) -> bytes | None:
-        builder = BUILDER_BY_ID.get(message_id)
+        builder = self.builders.get(message_id)
         return builder(self.link) if builder else None
 
 

@@ -1,0 +1,126 @@
+"""The MAVLink personality of a plane, driven as ArduPilot's autotest drives ArduPlane SITL:
+a pymavlink client over real UDP sockets against `skyloop run --vehicle aerosonde`."""
+import time
+from pathlib import Path
+
+from pymavlink import mavutil
+
+from sitl.missionfile import load_mission
+from sitl.testing import sitl_instance
+
+M = mavutil.mavlink
+CIRCUIT = Path(__file__).resolve().parents[2] / "missions" / "plane_circuit.waypoints"
+ARSPD_RATIO = 1.9936                    # ArduPlane's default (dp = EAS^2 / ratio)
+
+
+def _param_names(s) -> set[str]:
+    s.mav.mav.param_request_list_send(s.mav.target_system, s.mav.target_component)
+    names, count = set(), None
+    while count is None or len(names) < count:
+        msg = s.recv("PARAM_VALUE", 10)
+        names.add(msg.param_id)
+        count = msg.param_count
+    return names
+
+
+def test_plane_heartbeat_modes_and_parameter_table():
+    with sitl_instance("aerosonde", speedup=5) as s:
+        hb = s.wait_heartbeat(timeout=60)
+        assert hb.type == M.MAV_TYPE_FIXED_WING and hb.autopilot == M.MAV_AUTOPILOT_ARDUPILOTMEGA
+        assert hb.base_mode & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+        mapping = s.mav.mode_mapping()          # pymavlink's ArduPlane names, from the heartbeat
+        assert mapping["FBWA"] == 5 and mapping["AUTO"] == 10 and mapping["TAKEOFF"] == 13
+        hb = s.recv("HEARTBEAT", 10, lambda m: m.get_srcComponent() == 1)
+        assert mavutil.mode_string_v10(hb) == "MANUAL"
+        # MANUAL: manual input, no stabilisation; FBWA: stabilised; LOITER: guided
+        assert not hb.base_mode & M.MAV_MODE_FLAG_STABILIZE_ENABLED
+        # MAV_CMD_DO_SET_MODE with a plane number (refused until the position estimate)
+        s.set_mode("LOITER", timeout=120)
+        hb = s.recv("HEARTBEAT", 10, lambda m: m.get_srcComponent() == 1 and m.custom_mode == 12)
+        assert mavutil.mode_string_v10(hb) == "LOITER" and hb.base_mode & M.MAV_MODE_FLAG_GUIDED_ENABLED
+        assert s.server.sim.autopilot.mode.name == "LOITER"
+        # SET_MODE (the message) with a plane number
+        s.mav.mav.set_mode_send(s.mav.target_system, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, mapping["FBWA"])
+        hb = s.recv("HEARTBEAT", 10, lambda m: m.get_srcComponent() == 1 and m.custom_mode == 5)
+        assert mavutil.mode_string_v10(hb) == "FBWA" and hb.base_mode & M.MAV_MODE_FLAG_STABILIZE_ENABLED
+        assert not hb.base_mode & M.MAV_MODE_FLAG_GUIDED_ENABLED
+        # the plane's parameter table, not the copter's
+        names = _param_names(s)
+        assert {"TKOFF_ALT", "LAND_FLARE_ALT", "TECS_CLMB_MAX", "NAVL1_PERIOD", "ARSPD_RATIO",
+                "RLL2SRV_TCONST", "SIM_WIND_SPD", "SYSID_THISMAV"} <= names
+        assert not names & {"ATC_RAT_RLL_P", "WPNAV_SPEED", "PILOT_SPEED_UP", "FS_GCS_TIMEOUT"}
+        assert s.get_param("TKOFF_ALT") == s.server.sim.autopilot.params["TKOFF_ALT"]
+        assert s.set_param("TKOFF_ALT", 45) == 45
+        assert s.server.sim.autopilot.params["TKOFF_ALT"] == 45
+        # the copter's telemetry ids answer, with the plane's content
+        seen = {}
+        end = time.monotonic() + 20
+        while time.monotonic() < end and not {"VFR_HUD", "SCALED_PRESSURE", "NAV_CONTROLLER_OUTPUT",
+                                              "SYS_STATUS"} <= seen.keys():
+            msg = s.mav.recv_match(blocking=True, timeout=1)
+            if msg is not None:
+                seen[msg.get_type()] = msg
+        assert seen["SYS_STATUS"].onboard_control_sensors_present & M.MAV_SYS_STATUS_SENSOR_DIFFERENTIAL_PRESSURE
+        assert "POSITION_TARGET_LOCAL_NED" not in seen
+
+
+def test_plane_mission_over_mavlink_takeoff_waypoints_landing_disarm():
+    """Upload the circuit, AUTO, arm: the aircraft takes off, MISSION_ITEM_REACHED comes for
+    every waypoint, it lands and disarms; VFR_HUD's airspeed is the pitot's, SCALED_PRESSURE
+    its differential pressure, NAV_CONTROLLER_OUTPUT L1/TECS's state.  Lockstep at max."""
+    items = load_mission(CIRCUIT)
+    with sitl_instance("aerosonde", speedup=0) as s:
+        hb = s.wait_heartbeat(timeout=60)
+        assert hb.type == M.MAV_TYPE_FIXED_WING
+        assert s.upload_mission(items) == M.MAV_MISSION_ACCEPTED
+        assert s.server.sim.autopilot.mission.count == len(items)
+        s.set_mode("AUTO", timeout=120)
+        s.arm(timeout=180)
+        ap = s.server.sim.autopilot
+        reached, texts, hud_max, modes = [], [], 0.0, set()
+        pairs, nav_flying, in_air = [], [], False
+        disarmed = False
+        end = time.monotonic() + 600
+        while time.monotonic() < end and not disarmed:
+            msg = s.mav.recv_match(blocking=True, timeout=1)
+            if msg is None:
+                continue
+            t = msg.get_type()
+            if t == "MISSION_ITEM_REACHED":
+                reached.append(msg.seq)
+            elif t == "STATUSTEXT":
+                texts.append(msg.text)
+            elif t == "VFR_HUD":
+                hud_max = max(hud_max, msg.airspeed)
+                last_hud = msg.airspeed
+            elif t == "SCALED_PRESSURE" and hud_max > 15:
+                pairs.append((msg.press_diff * 100.0, last_hud))
+            elif t == "NAV_CONTROLLER_OUTPUT" and in_air:
+                nav_flying.append(msg)
+            elif t == "EXTENDED_SYS_STATE":
+                in_air = in_air or msg.landed_state == M.MAV_LANDED_STATE_IN_AIR
+            elif t == "HEARTBEAT" and msg.get_srcComponent() == 1:
+                modes.add(msg.custom_mode)
+                disarmed = in_air and not msg.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED
+        assert disarmed, f"no disarm after the landing (reached {reached}, texts {texts[-8:]})"
+        nav_seqs = [i.seq for i in items[1:] if i.command in (16, 18, 21, 22)]
+        assert set(nav_seqs) - {9} <= set(reached), (nav_seqs, reached)
+        # the nav items in order (a do item is reached when it completes, just after the nav
+        # item before it starts, as ArduPlane's verify_command_callback says it)
+        nav_reached = [q for q in reached if q in nav_seqs]
+        assert nav_reached == sorted(nav_reached)
+        assert modes == {10}                          # AUTO from arming to the disarm
+        assert 18.0 < hud_max < 35.0                  # the aerosonde's cruise, from the pitot
+        # the pitot's differential pressure is the airspeed's: dp = EAS^2 / ARSPD_RATIO
+        flying = [(dp, v) for dp, v in pairs if v > 15]
+        assert len(flying) > 20
+        for dp, v in flying[5:]:
+            assert abs(dp - v * v / ARSPD_RATIO) < 0.25 * v * v / ARSPD_RATIO + 5.0, (dp, v)
+        # L1 flies the legs: the target bearing and waypoint distance change, the
+        # cross-track error is small most of the time, the altitude error bounded
+        assert len({m.target_bearing for m in nav_flying}) > 10
+        assert max(m.wp_dist for m in nav_flying) > 200
+        xt = sorted(abs(m.xtrack_error) for m in nav_flying)
+        assert xt[len(xt) // 2] < 15.0
+        assert max(abs(m.alt_error) for m in nav_flying) < 40.0
+        assert ap.landed and not ap.armed
