@@ -215,6 +215,8 @@ class CommandService:
         if p[1] > MAX_SPEED_M_S:
             return DENIED
         ap = self.link.ap
+        if self.link.sim.is_plane:          # ArduPlane: an airspeed in any mode, AIRSPEED_MIN..MAX
+            return A if ap.mode_obj.change_speed(p[0], p[1]) else FAILED
         if p[1] <= 0 or int(p[0]) not in (0, 1) or ap.mode not in SPEED_MODES:
             return FAILED
         ap.mode_obj.change_speed(p[0], p[1])

@@ -44,6 +44,19 @@ def test_plane_heartbeat_modes_and_parameter_table():
         hb = s.recv("HEARTBEAT", 10, lambda m: m.get_srcComponent() == 1 and m.custom_mode == 5)
         assert mavutil.mode_string_v10(hb) == "FBWA" and hb.base_mode & M.MAV_MODE_FLAG_STABILIZE_ENABLED
         assert not hb.base_mode & M.MAV_MODE_FLAG_GUIDED_ENABLED
+        # bad input keeps the mode: a number ArduPlane does not have (ArduCopter's LAND 9,
+        # AUTO 3), a NAV_LAND command (ArduPlane has no LAND mode)
+        for number in (9, 3):
+            ack = s.command(M.MAV_CMD_DO_SET_MODE, M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, number)
+            assert ack.result == M.MAV_RESULT_FAILED
+        assert s.command(M.MAV_CMD_NAV_LAND).result == M.MAV_RESULT_UNSUPPORTED
+        assert s.server.sim.autopilot.mode.name == "FBWA"
+        # DO_CHANGE_SPEED: an airspeed within AIRSPEED_MIN..MAX, else FAILED and a STATUSTEXT
+        assert s.command(M.MAV_CMD_DO_CHANGE_SPEED, 0, 24).result == M.MAV_RESULT_ACCEPTED
+        assert s.server.sim.autopilot.mode_obj.speed_m_s() == 24
+        assert s.command(M.MAV_CMD_DO_CHANGE_SPEED, 0, 45).result == M.MAV_RESULT_FAILED
+        assert "outside AIRSPEED_MIN..MAX" in s.recv("STATUSTEXT", 5, lambda m: "Airspeed" in m.text).text
+        assert s.server.sim.autopilot.mode_obj.speed_m_s() == 24
         # the plane's parameter table, not the copter's
         names = _param_names(s)
         assert {"TKOFF_ALT", "LAND_FLARE_ALT", "TECS_CLMB_MAX", "NAVL1_PERIOD", "ARSPD_RATIO",
