@@ -134,6 +134,12 @@ class PlaneAutopilot(AutopilotHost):
             self.slow_update()
         return self.servo_pwm
 
+    @property
+    def estimated_airspeed_m_s(self) -> float:
+        """Airspeed from the ground velocity less the wind estimate, m/s (AHRS's
+        airspeed_estimate without a sensor)."""
+        return self._synthetic_airspeed()
+
     def _synthetic_airspeed(self) -> float:
         """Airspeed from the ground velocity less the wind estimate (no sensor in use)."""
         vn, ve, vd = self.st[S_VEL:S_VEL + 3]

@@ -105,8 +105,13 @@ def battery_remaining_pct(link: VehicleLink) -> int:
 def sys_status(link: VehicleLink) -> bytes:
     ap = link.ap
     present = SENSORS_PRESENT | (M.MAV_SYS_STATUS_GEOFENCE if ap.params["FENCE_ENABLE"] else 0)
-    b = ap.battery
-    enabled, health = sensors_enabled(link, present), sensor_health(link)
+    return sys_status_of(link, present, sensor_health(link))
+
+
+def sys_status_of(link: VehicleLink, present: int, health: int) -> bytes:
+    """SYS_STATUS with these sensors present and healthy, the battery's state."""
+    b = link.ap.battery
+    enabled = sensors_enabled(link, present)
     return link.encoder.sys_status(present, enabled, health, 150,
                                    clamp_int(b.voltage_v * 1000, 0, 65535),
                                    clamp_int(b.current_a * 100, -1, 32767),
@@ -211,7 +216,8 @@ def battery_charge_state(link: VehicleLink) -> int:
     ap = link.ap
     if ap.battery.voltage_v <= 0.0:
         return M.MAV_BATTERY_CHARGE_STATE_UNHEALTHY
-    return CHARGE_STATES[ap.failsafe.battery_stage]
+    fs = ap.failsafe                    # None: no battery failsafe (the plane autopilot)
+    return CHARGE_STATES[fs.battery_stage if fs is not None else 0]
 
 
 def battery_status(link: VehicleLink) -> bytes:

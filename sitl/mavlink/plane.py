@@ -19,8 +19,7 @@ from autopilot.plane.layout import (NAV_NONE, PP_HGT_DEM, PP_LANDING, PP_NAV, PP
                                     PS_WP_DIST, PS_XTRACK, SPD_NONE)
 from autopilot.plane.modes import Mode
 from sitl.mavlink.codec import mavlink as M
-from sitl.mavlink.messages import (BUILDERS, SENSORS_PRESENT, _heading_cdeg, battery_remaining_pct,
-                                   sensors_enabled)
+from sitl.mavlink.messages import BUILDERS, SENSORS_PRESENT, _heading_cdeg, sys_status_of
 from sitl.mavlink.state import VehicleLink, clamp_int
 
 CH_THROTTLE = 2                        # servo channel 3 (ArduPlane's throttle) in pst[PS_OUT:]
@@ -75,14 +74,7 @@ def plane_sensor_health(link: VehicleLink) -> int:
 
 
 def plane_sys_status(link: VehicleLink) -> bytes:
-    ap = link.ap
-    b = ap.battery
-    enabled, health = sensors_enabled(link, PLANE_SENSORS), plane_sensor_health(link)
-    return link.encoder.sys_status(PLANE_SENSORS, enabled, health, 150,
-                                   clamp_int(b.voltage_v * 1000, 0, 65535),
-                                   clamp_int(b.current_a * 100, -1, 32767),
-                                   battery_remaining_pct(link), 0, 0, 0, 0, 0, 0,
-                                   PLANE_SENSORS, enabled, health)
+    return sys_status_of(link, PLANE_SENSORS, plane_sensor_health(link))
 
 
 def hud_airspeed(link: VehicleLink) -> float:
@@ -91,7 +83,7 @@ def hud_airspeed(link: VehicleLink) -> float:
     ap = link.ap
     if ap.params["ARSPD_TYPE"] > 0 and ap.airspeed_healthy:
         return float(ap.airspeed_m_s)
-    return float(ap._synthetic_airspeed())
+    return float(ap.estimated_airspeed_m_s)
 
 
 def throttle_pct(link: VehicleLink) -> int:
@@ -144,19 +136,6 @@ def plane_scaled_pressure(link: VehicleLink) -> bytes:
                                         clamp_int((b.temperature_k - 273.15) * 100, -32768, 32767), 0)
 
 
-def plane_battery_status(link: VehicleLink) -> bytes:
-    """BATTERY_STATUS as the copter's, without a battery failsafe stage (charge state OK)."""
-    ap = link.ap
-    b = ap.battery
-    volts = [clamp_int(b.voltage_v * 1000, 0, 65534)] + [65535] * 9
-    state = M.MAV_BATTERY_CHARGE_STATE_OK if b.voltage_v > 0 else M.MAV_BATTERY_CHARGE_STATE_UNHEALTHY
-    energy_hj = clamp_int(link.sim.aircraft.battery_state["used_ah"] * b.voltage_v * 36.0, 0, 2**31 - 1)
-    return link.encoder.battery_status(0, M.MAV_BATTERY_FUNCTION_UNKNOWN, M.MAV_BATTERY_TYPE_UNKNOWN,
-                                       32767, volts, clamp_int(b.current_a * 100, -1, 32767),
-                                       clamp_int(b.consumed_mah, 0, 2**31 - 1), energy_hj,
-                                       battery_remaining_pct(link), 0, state, [0, 0, 0, 0], 0, 0)
-
-
 def plane_servo_output_raw(link: VehicleLink) -> bytes:
     """The servo pulses (us) of channels 1-4 (aileron, elevator, throttle, rudder)."""
     pwm = [clamp_int(p, 0, 65535) for p in link.ap.servo_pwm] + [0] * 12
@@ -181,6 +160,6 @@ def none(link: VehicleLink) -> None:
 
 PLANE_BUILDERS = dict(BUILDERS, HEARTBEAT=plane_heartbeat, SYS_STATUS=plane_sys_status, VFR_HUD=plane_vfr_hud,
                       NAV_CONTROLLER_OUTPUT=plane_nav_controller_output, SCALED_PRESSURE=plane_scaled_pressure,
-                      BATTERY_STATUS=plane_battery_status, SERVO_OUTPUT_RAW=plane_servo_output_raw,
+                      SERVO_OUTPUT_RAW=plane_servo_output_raw,
                       EXTENDED_SYS_STATE=plane_extended_sys_state, POSITION_TARGET_LOCAL_NED=none)
 PLANE_BUILDER_BY_ID = {getattr(M, f"MAVLINK_MSG_ID_{name}"): fn for name, fn in PLANE_BUILDERS.items()}

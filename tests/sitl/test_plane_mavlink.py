@@ -34,6 +34,12 @@ def test_plane_heartbeat_modes_and_parameter_table():
         assert mavutil.mode_string_v10(hb) == "MANUAL"
         # MANUAL: manual input, no stabilisation; FBWA: stabilised; LOITER: guided
         assert not hb.base_mode & M.MAV_MODE_FLAG_STABILIZE_ENABLED
+        # ArduPlane sends no NAV_CONTROLLER_OUTPUT in MANUAL (it does in the other modes, below)
+        types = set()
+        for _ in range(150):
+            msg = s.mav.recv_match(blocking=True, timeout=1)
+            types.add(msg.get_type() if msg is not None else None)
+        assert "VFR_HUD" in types and "NAV_CONTROLLER_OUTPUT" not in types
         # MAV_CMD_DO_SET_MODE with a plane number (refused until the position estimate)
         s.set_mode("LOITER", timeout=120)
         hb = s.recv("HEARTBEAT", 10, lambda m: m.get_srcComponent() == 1 and m.custom_mode == 12)
