@@ -70,15 +70,21 @@ def sensors_enabled(link: VehicleLink, present: int) -> int:
     return present if link.ap.ahrs_initialised else present & ~M.MAV_SYS_STATUS_AHRS
 
 
-def sensor_health(link: VehicleLink) -> int:
+def navigation_health(link: VehicleLink, healthy: int) -> int:
+    """``healthy`` less the AHRS, gyro/accelerometer and GPS bits that are not healthy."""
     ap = link.ap
-    healthy = SENSORS_PRESENT
     if not ap.ahrs_healthy:
         healthy &= ~M.MAV_SYS_STATUS_AHRS
     if not ap.attitude_ok:
         healthy &= ~(M.MAV_SYS_STATUS_SENSOR_3D_GYRO | M.MAV_SYS_STATUS_SENSOR_3D_ACCEL)
     if ap.gps is None or ap.gps.fix_type < 3:
         healthy &= ~M.MAV_SYS_STATUS_SENSOR_GPS
+    return healthy
+
+
+def sensor_health(link: VehicleLink) -> int:
+    ap = link.ap
+    healthy = navigation_health(link, SENSORS_PRESENT)
     if ap.failsafe.battery_stage:
         healthy &= ~M.MAV_SYS_STATUS_SENSOR_BATTERY
     if not ap.failsafe.rc_ok():

@@ -19,7 +19,8 @@ from autopilot.plane.layout import (NAV_NONE, PP_HGT_DEM, PP_LANDING, PP_NAV, PP
                                     PS_WP_DIST, PS_XTRACK, SPD_NONE)
 from autopilot.plane.modes import Mode
 from sitl.mavlink.codec import mavlink as M
-from sitl.mavlink.messages import BUILDERS, SENSORS_PRESENT, _heading_cdeg, sys_status_of
+from sitl.mavlink.messages import (BUILDERS, SENSORS_PRESENT, _heading_cdeg, navigation_health,
+                                   sys_status_of)
 from sitl.mavlink.state import VehicleLink, clamp_int
 
 CH_THROTTLE = 2                        # servo channel 3 (ArduPlane's throttle) in pst[PS_OUT:]
@@ -59,13 +60,7 @@ def plane_heartbeat(link: VehicleLink) -> bytes:
 
 def plane_sensor_health(link: VehicleLink) -> int:
     ap = link.ap
-    healthy = PLANE_SENSORS | M.MAV_SYS_STATUS_GEOFENCE
-    if not ap.ahrs_healthy:
-        healthy &= ~M.MAV_SYS_STATUS_AHRS
-    if not ap.attitude_ok:
-        healthy &= ~(M.MAV_SYS_STATUS_SENSOR_3D_GYRO | M.MAV_SYS_STATUS_SENSOR_3D_ACCEL)
-    if ap.gps is None or ap.gps.fix_type < 3:
-        healthy &= ~M.MAV_SYS_STATUS_SENSOR_GPS
+    healthy = navigation_health(link, PLANE_SENSORS | M.MAV_SYS_STATUS_GEOFENCE)
     if not ap.airspeed_healthy:
         healthy &= ~M.MAV_SYS_STATUS_SENSOR_DIFFERENTIAL_PRESSURE
     if not ap.armed and ap.prearm_failures():
