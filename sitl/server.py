@@ -43,6 +43,7 @@ from sitl.simulation import SimConfig, Simulation, flyable_spec, vehicle_table
 from autopilot.params import ParameterTable
 from skyloop.errors import LinkError
 from vehicles import DEFAULT_HOME, GeoPoint, WindSpec
+from vehicles.geodesy import geodetic_to_ned, ned_to_geodetic
 
 log = logging.getLogger(__name__)
 SERVICE_TICKS = 4                       # links and telemetry at 100 Hz of simulation time
@@ -259,13 +260,13 @@ class SitlServer:
     def service(self, poll_timeout_s: float = 0.0) -> None:
         if self.boot.step(poll_timeout_s):          # rebooting: the link is silent
             return
-        for peer, data in self.links.poll(poll_timeout_s):
-            self.receive(peer, data)
         ap = self.sim.autopilot
         if ap.home is None and ap.position_ok:   # ArduCopter update_home_from_EKF: home at first fix
-            ap.set_home_here()
-            if self.on_ready is not None:
+            ap.set_home_here()                  # before this poll's commands: "ready" precedes the
+            if self.on_ready is not None:       # first GUIDED they can see accepted
                 self.on_ready()
+        for peer, data in self.links.poll(poll_timeout_s):
+            self.receive(peer, data)
         self._gcs_presence()
         self._rc_override_timeout()
         self._flush_events()
@@ -366,6 +367,12 @@ class SitlServer:
                 compile_kernels(self.sim)
                 for _ in range(2 * SERVICE_TICKS * 2):  # a split tick, fused ticks, a slow update
                     self.sim.tick()
+                # what the services first call once the filter has a position (~30 s in:
+                # the origin and home in geodetic terms, the true velocity): compiled
+                # now, while the beacon answers -- not as seconds of silence then
+                ned_to_geodetic(self.sim.config.home, 0.0, 0.0, 0.0)
+                geodetic_to_ned(self.sim.config.home, self.sim.config.home)   # the recorder's origin
+                _ = self.sim.aircraft.velocity_ned
         finally:
             beacon.stop()
             self._beacon = None
