@@ -103,7 +103,8 @@ def test_mission_takes_off_flies_loiters_lands_and_disarms(seed):
     near the land point, disarmed after LAND_DISARMDELAY."""
     report = fly(load_plan(MISSION).mission, SimConfig(vehicle="aerosonde", seed=seed))
     assert report.exit == Exit.COMPLETED, report.notes
-    assert all(i.reached for i in report.items)
+    # every place reached, every do command (n/a in the report) run
+    assert all(i.reached or (i.reached is None and i.passes) for i in report.items)
     assert report.disarmed
     note = next(n for n in report.notes if n.startswith("touchdown"))
     along, across = (float(w) for w in note.split()[1:5:3])

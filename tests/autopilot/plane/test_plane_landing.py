@@ -21,7 +21,8 @@ MISSION = MISSIONS / "plane_circuit.waypoints"     # approach from the south, ru
 def _touchdown(seed: int, wind: WindSpec) -> tuple[float, float, object]:
     report = fly(load_plan(MISSION).mission, SimConfig(vehicle="aerosonde", seed=seed, wind=wind))
     assert report.exit == Exit.COMPLETED, (seed, report.notes)
-    assert report.disarmed and all(i.reached for i in report.items)
+    assert report.disarmed      # every place reached, every do command (n/a) run:
+    assert all(i.reached or (i.reached is None and i.passes) for i in report.items)
     note = next(n for n in report.notes if n.startswith("touchdown"))
     along, across = (float(w) for w in note.split()[1:5:3])
     return along, across, report
