@@ -21,6 +21,20 @@ axes (seed 004, Roskam); with ``axes = body`` (Beard & McLain) they are used as 
 Stall (Beard & McLain eq. 4.9-4.10): ``CL = (1 - s) CL_lin + s 2 sign(a) sin^2 a cos a``
 with ``1 - s = logistic(M (a0 - a)) logistic(M (a0 + a))`` (their sigma, written in a
 form that cannot overflow); the drag blends to the flat plate ``2 sin^2 a`` the same way.
+The pitching moment blends the same way, from the linear static law to the stalled
+airframe's ``Cm0 + Cma sin a + CmTa (sin a - sin a_ref)``: the same law to third order in
+alpha (so the blend leaves the linear model at trim alone), bounded, and continuous
+through +-180 deg where the linear law jumps by ``2 pi Cma``; the damping, elevator and
+speed terms stay.  The alpha-dot terms are an attached-flow effect (the lag of the wing's
+downwash at the tail) and fade with the attached fraction.
+
+Longitudinal forces and moment (lift, drag, pitching moment) act on the dynamic pressure
+of the flow in the plane of symmetry, ``qbar cos^2 b`` (the crossflow or independence
+principle): a parked aircraft in a crosswind with turbulence sees ``alpha = atan2(w, u)``
+of two gust-sized components swing through +-180 deg while the airspeed is the wind's;
+without it the linear ``Cma alpha`` at that airspeed pitched the aerosonde off its wheels.
+At ``b = 0`` the factor is exactly 1.
+
 The alpha-dot terms are returned separately as sensitivities so the caller can solve the
 implicit alpha-dot equation exactly (seed 004's ``(V - Z_adot) a_dot = ...``).
 """
@@ -75,6 +89,8 @@ def aero_wrench_nb(p: np.ndarray, alpha: float, beta: float, speed: float, rho: 
     c = p[FP_COEF:]
     s_ref, cbar, span = p[FP_S], p[FP_CBAR], p[FP_B]
     qbar = 0.5 * rho * speed * speed
+    cb = math.cos(beta)
+    qbar_xz = qbar * cb * cb               # plane-of-symmetry flow: lift, drag, pitch
     ca, sa = math.cos(alpha), math.sin(alpha)
     if p[FP_STAB_AXES] > 0.5:
         ps = pb * ca + rb * sa
@@ -97,14 +113,16 @@ def aero_wrench_nb(p: np.ndarray, alpha: float, beta: float, speed: float, rho: 
     sgn = 1.0 if alpha >= 0.0 else -1.0
     cl = attached * cl_lin + (1.0 - attached) * 2.0 * sgn * sa * sa * ca
     cd = attached * cd_lin + (1.0 - attached) * 2.0 * sa * sa
-    cm = (c[K_CM0] + c[K_CMA] * alpha + c[K_CMU] * du + c[K_CMQ] * qhat + c[K_CMDE] * de
-          + c[K_CMTU] * du + c[K_CMTA] * (alpha - p[FP_ALPHA_REF]))
+    cm_static = c[K_CM0] + c[K_CMA] * alpha + c[K_CMTA] * (alpha - p[FP_ALPHA_REF])
+    cm_stalled = c[K_CM0] + c[K_CMA] * sa + c[K_CMTA] * (sa - math.sin(p[FP_ALPHA_REF]))
+    cm = (attached * cm_static + (1.0 - attached) * cm_stalled + c[K_CMU] * du
+          + c[K_CMQ] * qhat + c[K_CMDE] * de + c[K_CMTU] * du)
     cy = c[K_CYB] * beta + c[K_CYP] * phat + c[K_CYR] * rhat + c[K_CYDA] * da + c[K_CYDR] * dr
     croll = c[K_CLB] * beta + c[K_CLP] * phat + c[K_CLR] * rhat + c[K_CLDA] * da + c[K_CLDR] * dr
     cn = ((c[K_CNB] + c[K_CNTB]) * beta + c[K_CNP] * phat + c[K_CNR] * rhat + c[K_CNDA] * da
           + c[K_CNDR] * dr)
-    lift = qbar * s_ref * cl
-    drag = qbar * s_ref * cd
+    lift = qbar_xz * s_ref * cl
+    drag = qbar_xz * s_ref * cd
     fx = lift * sa - drag * ca
     fz = -lift * ca - drag * sa
     fy = qbar * s_ref * cy
@@ -115,7 +133,7 @@ def aero_wrench_nb(p: np.ndarray, alpha: float, beta: float, speed: float, rho: 
         mz = roll * sa + yaw * ca
     else:
         mx, mz = roll, yaw
-    my = qbar * s_ref * cbar * cm
-    k_lift = qbar * s_ref * attached * c[K_CLAD] * cbar / (2.0 * speed)
-    k_pitch = qbar * s_ref * cbar * c[K_CMAD] * cbar / (2.0 * speed)
+    my = qbar_xz * s_ref * cbar * cm
+    k_lift = qbar_xz * s_ref * attached * c[K_CLAD] * cbar / (2.0 * speed)
+    k_pitch = qbar_xz * s_ref * cbar * attached * c[K_CMAD] * cbar / (2.0 * speed)
     return fx, fy, fz, mx, my, mz, k_lift, k_pitch

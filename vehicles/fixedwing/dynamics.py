@@ -36,7 +36,7 @@ from numba import njit
 from vehicles.battery import battery_update_nb
 from vehicles.fixedwing.aero import aero_wrench_nb
 from vehicles.fixedwing.params import (E_FAIL, E_Y, E_Z, FP_BRAKE, FP_BRAKE_MU, FP_ENG_KIND,
-                                       FP_ENG_TAU, FP_LAUNCH, FP_PROP_SPIN, FP_ROLL_MU,
+                                       FP_ENG_TAU, FP_LAUNCH, FP_MAIN_GEAR, FP_PROP_SPIN, FP_ROLL_MU,
                                        FP_STEER_MAX, FP_SURF, FP_WHEELBASE, U_THR, X_DE, X_DR,
                                        X_ENG)
 from vehicles.fixedwing.propulsion import jet_thrust_nb, propeller_nb
@@ -49,6 +49,7 @@ from vehicles.rigid_body import rigid_body_derivatives_nb
 from vehicles.wind import wind_update_nb
 
 V_AERO_MIN_M_S = 0.5       # below this airspeed the airframe has no aerodynamic forces
+WHEEL_CONTACT_TOL_M = 1e-3  # a CG this close above its resting height is on the wheels
 
 
 @njit(cache=True)
@@ -133,6 +134,12 @@ def fixedwing_derivatives_nb(x: np.ndarray, u: np.ndarray, env: np.ndarray, p: n
         fx += dlift * math.sin(alpha)
         fz -= dlift * math.cos(alpha)
         my += k_pitch * adot
+    # on the wheels the main gear, FP_MAIN_GEAR behind the CG, carries the body-z load:
+    # pivoting on it the airframe feels load x arm nose-down (the nose wheel's reaction
+    # is the constraint's pitch >= 0; the CG height is held by the constraint)
+    if (p[FP_MAIN_GEAR] > 0.0 and fz > 0.0 and p[P_GROUND_MODE] == 1.0
+            and x[X_PD] >= p[P_GROUND_D] - WHEEL_CONTACT_TOL_M):
+        my -= fz * p[FP_MAIN_GEAR]
     rigid_body_derivatives_nb(x, fx, fy, fz, mx, my, mz, mass, p[P_J:P_J + 9],
                               p[P_JINV:P_JINV + 9], out)
 
@@ -172,9 +179,10 @@ def steer_rate_nb(x: np.ndarray, p: np.ndarray) -> float:
 @njit(cache=True)
 def _rolling_friction_nb(x: np.ndarray, x0: np.ndarray, aux: np.ndarray, p: np.ndarray,
                          gravity: float, dt: float) -> None:
-    """On the wheels, slow the along-track speed by (mu_roll + brake mu_brake) g dt; a
-    wheel that ends the step stopped has not rolled (static friction holds the position
-    of the step's start)."""
+    """On the wheels, slow the along-track speed by (mu_roll + brake mu_brake) g dt, and
+    the yaw rate the steered wheel imposes (proportional to it) with it; a wheel that
+    ends the step stopped has not rolled (static friction holds the position of the
+    step's start)."""
     if aux[AUX_ON_GROUND] == 0.0 or p[P_GROUND_MODE] != 1.0:
         return
     sp = math.sqrt(x[3] * x[3] + x[5] * x[5])
@@ -183,9 +191,11 @@ def _rolling_friction_nb(x: np.ndarray, x0: np.ndarray, aux: np.ndarray, p: np.n
     if f > 0.0:
         x[3] *= f / sp
         x[5] *= f / sp
+        x[12] *= f / sp
         return
     x[3] = 0.0
     x[5] = 0.0
+    x[12] = 0.0
     x[0] = x0[0]
     x[1] = x0[1]
 

@@ -20,7 +20,8 @@ Layout (see ``vehicles/data/learjet24.toml`` and ``aerosonde.toml``)::
                   ct = [CT0, CT1, CT2], cq = [...], tau_s, spin);  [[propulsion.engines]] position
     [battery]
     [ground]      crash_speed_m_s, crash_tilt_deg, rolling_friction, brake_friction,
-                  nosewheel_steer (deg|rad, at full rudder), wheelbase (m|ft)
+                  nosewheel_steer (deg|rad, at full rudder), wheelbase (m|ft),
+                  main_gear_aft (m|ft, main gear behind the CG)
     [launch]      method = "hand"|"bungee"|"catapult", accel_m_s2, duration_s (optional:
                   a launched aircraft; defaults per method as ArduPilot SIM_Plane's frames)
     [start]       airborne = true, reason = "..." (optional: starts in trimmed flight at
@@ -205,11 +206,14 @@ def _ground(t: Fields, units: _Units) -> FixedWingGround:
     if steer >= math.radians(80.0):
         raise t.error("nosewheel_steer_deg", f"expected less than 80 deg, got {math.degrees(steer):.1f}")
     wheelbase = units.get(t, "wheelbase", LENGTH, 1.0, positive=True)
+    main_gear = units.get(t, "main_gear_aft", LENGTH, 0.0, min_value=0.0)
+    if main_gear >= wheelbase:
+        raise t.error("main_gear_aft_m", f"expected less than the wheelbase ({wheelbase:.3f} m), got {main_gear:.3f} m")
     for key in ("rolling_friction", "brake_friction", "nosewheel_steer_deg", "nosewheel_steer_rad",
-                "wheelbase_m", "wheelbase_ft"):
+                "wheelbase_m", "wheelbase_ft", "main_gear_aft_m", "main_gear_aft_ft"):
         t.used.add(key)
     crash = parse_ground(t)
-    return FixedWingGround(crash, friction, brake, steer, wheelbase)
+    return FixedWingGround(crash, friction, brake, steer, wheelbase, main_gear)
 
 
 def _launch(t: Fields) -> LaunchSpec:

@@ -22,7 +22,7 @@ from vehicles.fixedwing.params import (E_FAIL, E_X, E_Z, FP_ALPHA_REF, FP_B, FP_
                                        FP_PROP_CT, FP_PROP_D, FP_PROP_I0, FP_PROP_KQ, FP_PROP_KV,
                                        FP_PROP_R, FP_PROP_SPIN, FP_ROLL_MU, FP_S, FP_STAB_AXES,
                                        FP_STALL_A0, FP_STALL_M, FP_STEER_MAX, FP_SURF, FP_VREF,
-                                       FP_WHEELBASE, N_ECOL, N_INPUTS, N_PARAMS, N_STATES, X_DE,
+                                       FP_MAIN_GEAR, FP_WHEELBASE, N_ECOL, N_INPUTS, N_PARAMS, N_STATES, X_DE,
                                        X_ENG)
 from vehicles.fixedwing.propulsion import jet_thrust_nb, propeller_nb
 from vehicles.fixedwing.spec import COEFFICIENT_NAMES, FixedWingSpec, JetSpec
@@ -78,6 +78,7 @@ def pack_fixedwing(spec: FixedWingSpec, ground_d_m: float = 0.0) -> tuple[np.nda
     p[FP_BRAKE_MU] = spec.ground.brake_friction
     p[FP_STEER_MAX] = spec.ground.steer_max_rad
     p[FP_WHEELBASE] = spec.ground.wheelbase_m
+    p[FP_MAIN_GEAR] = spec.ground.main_gear_aft_m
     p[FP_COEF:FP_COEF + len(COEFFICIENT_NAMES)] = [spec.aero.value(n) for n in COEFFICIENT_NAMES]
     tbl = np.zeros((len(prop.engines), N_ECOL))
     for i, e in enumerate(prop.engines):

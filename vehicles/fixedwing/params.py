@@ -45,7 +45,8 @@ FP_BRAKE = P_COMMON + 36        # the brake command now, 0..1 (run-time state, s
 FP_STEER_MAX = P_COMMON + 37    # nose-wheel deflection at full rudder, rad (0: no steering)
 FP_WHEELBASE = P_COMMON + 38    # distance from the main gear to the steered wheel, m
 FP_LAUNCH = P_COMMON + 39       # launcher acceleration now along body x, m/s^2 (run-time state, set by the host)
-FP_COEF = P_COMMON + 40         # the aerodynamic coefficients
+FP_MAIN_GEAR = P_COMMON + 40    # main gear behind the CG, m (0: no pivot moment)
+FP_COEF = P_COMMON + 41         # the aerodynamic coefficients
 N_COEF = len(COEFFICIENT_NAMES)
 N_PARAMS = FP_COEF + N_COEF
 

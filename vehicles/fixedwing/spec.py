@@ -240,6 +240,9 @@ class FixedWingGround:
     ``wheelbase_m`` from the main gear turns ``steer_max_rad`` at full rudder (linked to
     the rudder as on most small aircraft); rolling at ``u`` it yaws the airframe at
     ``u tan(delta) / wheelbase`` (no skidding: the wheels hold the track).  0 = no steering.
+    The main gear ``main_gear_aft_m`` behind the CG is the pivot of a tricycle: on the
+    wheels, the load it carries (weight less lift) pitches the nose down by load x arm, so
+    the nose rises only when the elevator's moment beats it (0: no pivot moment, as a skid).
     """
 
     crash: GroundSpec = field(default_factory=GroundSpec)
@@ -247,6 +250,7 @@ class FixedWingGround:
     brake_friction: float = 0.0
     steer_max_rad: float = 0.0
     wheelbase_m: float = 1.0
+    main_gear_aft_m: float = 0.0
 
 
 #: launch methods (ArduPilot SIM_Plane frame options -catapult, -bungee, -throw) and their

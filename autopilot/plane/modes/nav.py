@@ -156,6 +156,13 @@ class Loiter(NavTask):
         return False
 
 
+def touchdown_text(along_m: float, across_m: float) -> str:
+    """The touchdown STATUSTEXT: the signed offsets from the land point (along the
+    approach, + past it; across, + right of the line) said as before/past, left/right."""
+    return (f"Touchdown {abs(along_m):.1f}m {'past' if along_m >= 0 else 'before'} the land point, "
+            f"{abs(across_m):.1f}m {'right' if across_m >= 0 else 'left'} of the line")
+
+
 class Land(NavTask):
     """ArduPlane's slope landing: the glide slope from the approach start down the line to
     the land point; the flare at LAND_FLARE_ALT (or LAND_FLARE_SEC before touchdown at
@@ -224,8 +231,7 @@ class Land(NavTask):
             if h < TOUCHDOWN_HEIGHT_M and sink < TOUCHDOWN_SINK_M_S:
                 self.phase = "rollout"
                 self.touchdown_ne = here.copy()
-                ap.text(f"Touchdown {to_go:.1f}m before the land point" if to_go > 0
-                        else f"Touchdown {along - self.length:.1f}m past the land point")
+                ap.text(touchdown_text(*self.offset_from_land_point(here)))
         if self.phase == "rollout":
             sp.clear_phase()
             sp.angles(0.0, math.radians(self.params["LAND_PITCH_DEG"]), 0.0)
@@ -260,6 +266,12 @@ class Land(NavTask):
         run = max(self.length - flare_d, 1.0)
         frac = (to_go - flare_d) / run
         return self.land_h + aim_h + frac * (self.prev_h - self.land_h - aim_h)
+
+    def offset_from_land_point(self, here) -> tuple[float, float]:
+        """Where ``here`` (NE, m) is from the land point: along the approach (m, + past
+        it) and across it (m, + right of the line looking along the approach)."""
+        d = np.asarray(here, dtype=float) - self.land
+        return float(d @ self.unit), float(self.unit[0] * d[1] - self.unit[1] * d[0])
 
     def _line_correction(self, here) -> float:
         """Steer back onto the runway line (rad): the cross-track over a 30 m lookahead."""

@@ -1,8 +1,8 @@
 """The aerosonde's automatic landing (missions/plane_circuit.waypoints) touches down on
 the runway line within 10 m of the land point along the approach and 3 m across, calm and
 in an 8 m/s crosswind with light turbulence from either side, seeds 0-9 (issue 12's
-acceptance; the crosswind here is steady -- with turbulence the parked aircraft does not
-stay on its wheels yet, see the xfail below).  The pitch law is AP_TECS 4.5's (the balance-rate integrator in energy-rate
+acceptance; the crosswind here is steady -- with turbulence the flare is not yet firm
+enough, see the xfail below).  The pitch law is AP_TECS 4.5's (the balance-rate integrator in energy-rate
 units, TECS_LAND_TCONST for the whole landing): before it, the time-constant switch at the
 flare multiplied the pitch integrator's share by 2.5 and the aircraft floated 6-19 m past
 the land point."""
@@ -40,9 +40,9 @@ def test_touchdown_within_10_m_along_and_3_m_across_seeds_0_to_9(wind_from_deg):
     assert not misses, misses
 
 
-@pytest.mark.xfail(strict=True, reason="known: in an 8 m/s crosswind with light turbulence the parked "
-                   "aerosonde is pitched up off its wheels within seconds (gusts across a near-zero "
-                   "forward airspeed give angles of attack near +-90 deg to the derivative model), so "
-                   "the EKF never gets a position and the flight is refused at arming")
+@pytest.mark.xfail(strict=True, reason="known: the parked aerosonde now stays on its wheels (test_parked_"
+                   "aircraft.py), but in an 8 m/s crosswind with light turbulence seed 0 reaches the flare "
+                   "at 1.8 m sinking 1.9 m/s and a downdraft takes it into the runway at 2.2 m/s "
+                   "(crash_speed 2.0 m/s): the flare on TECS_LAND_TCONST 2 s is too slow for the gusts")
 def test_crosswind_with_light_turbulence_lands():
     _touchdown(0, WindSpec(8.0, 90.0, turbulence_w20_m_s=turbulence_level("light")))

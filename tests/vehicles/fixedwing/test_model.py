@@ -38,13 +38,20 @@ def test_model_interface():
 
 
 def test_at_rest_only_gravity_acts():
-    model = model_of("aerosonde")
-    x = model.initial_state(euler_rad=(0.3, -0.2, 1.0))
-    xdot = model.derivatives(0.0, x, np.zeros(4), {"env": model.default_env(0.0)})
-    force, moment = model.wrench_body(xdot, x)
+    """At rest in the air only gravity acts; on the wheels the main gear (0.05 m behind the
+    CG) adds the pivot moment of the body-z load, nose-down."""
     from vehicles.rotation import dcm_ned_from_frd
-    assert force == pytest.approx(dcm_ned_from_frd(x[6:10]).T @ [0, 0, model.mass_kg * G], abs=1e-9)
-    assert moment == pytest.approx(np.zeros(3), abs=1e-12)
+    model = model_of("aerosonde")
+    for height in (1.0, 0.0):
+        x = model.initial_state(euler_rad=(0.3, -0.2, 1.0))
+        x[2] = -height
+        xdot = model.derivatives(0.0, x, np.zeros(4), {"env": model.default_env(0.0)})
+        force, moment = model.wrench_body(xdot, x)
+        weight_body = dcm_ned_from_frd(x[6:10]).T @ [0, 0, model.mass_kg * G]
+        assert force == pytest.approx(weight_body, abs=1e-9)
+        pivot = 0.0 if height else -weight_body[2] * model.spec.ground.main_gear_aft_m
+        assert moment == pytest.approx([0.0, pivot, 0.0], abs=1e-12)
+    assert pivot < -5.0
 
 
 def test_alpha_dot_terms_solve_the_implicit_equation_exactly(learjet):
@@ -70,7 +77,7 @@ def test_alpha_dot_terms_solve_the_implicit_equation_exactly(learjet):
     dlift = qbar_s * attached * a.CLad * c / (2 * speed) * alpha_dot
     assert f_full - f_none == pytest.approx([dlift * math.sin(alpha), 0.0, -dlift * math.cos(alpha)],
                                             rel=1e-7, abs=1e-6)
-    assert m_full[1] - m_none[1] == pytest.approx(qbar_s * c * a.Cmad * c / (2 * speed) * alpha_dot,
+    assert m_full[1] - m_none[1] == pytest.approx(qbar_s * c * attached * a.Cmad * c / (2 * speed) * alpha_dot,
                                                   rel=1e-7)
 
 
