@@ -228,7 +228,10 @@ class Land(NavTask):
             fh = self.params["TECS_FLARE_HGT"]
             k = min(1.0, max(0.0, (h - fh) / max(0.1, self.params["LAND_FLARE_ALT"] - fh)))
             sp.set(PP_SINK_DEM, self.params["TECS_LAND_SINK"] + k * (self.flare_sink - self.params["TECS_LAND_SINK"]))
-            if h < TOUCHDOWN_HEIGHT_M and sink < TOUCHDOWN_SINK_M_S:
+            # on the wheels: low and no longer sinking, or the estimate at or below the
+            # runway (the wheels stop the sink in a step the filter's sink rate lags by
+            # seconds: 'no longer sinking' came ~5 s and ~85 m late)
+            if h < TOUCHDOWN_HEIGHT_M and (sink < TOUCHDOWN_SINK_M_S or h <= 0.0):
                 self.phase = "rollout"
                 self.touchdown_ne = here.copy()
                 ap.text(touchdown_text(*self.offset_from_land_point(here)))

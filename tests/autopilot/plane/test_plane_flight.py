@@ -2,6 +2,7 @@
 and L1 loiter capture, the bank-angle step of FBWA, airspeed changes through TECS, and
 the whole mission cycle of missions/plane_circuit.waypoints."""
 import math
+import re
 
 import numpy as np
 import pytest
@@ -9,6 +10,7 @@ import pytest
 from autopilot.io import EventKind
 from autopilot.plane.layout import PS_ROLL_DEM
 from autopilot.plane.modes import Mode
+from autopilot.plane.modes.nav import touchdown_text
 from sitl.fly import Exit, fly
 from sitl.missionfile import load_plan
 from sitl.simulation import SimConfig, Simulation
@@ -111,3 +113,18 @@ def test_mission_takes_off_flies_loiters_lands_and_disarms(seed):
     assert abs(across) < 3.0
     assert abs(along) < 20.0
     assert report.max_tilt_deg < 50.0
+    # the autopilot's touchdown STATUSTEXT: its estimate of the same offsets, said signed
+    # (before/past the land point, left/right of the line), when the wheels touch -- it
+    # came ~5 s and ~85 m late ("no longer sinking" on the filter's lagging sink rate)
+    said = [e for e in report.events if "Touchdown" in e]
+    assert len(said) == 1, said
+    m = re.search(r"Touchdown (\d+\.\d)m (before|past) the land point, (\d+\.\d)m (left|right) of the line", said[0])
+    assert m, said
+    est_along = float(m[1]) * (1 if m[2] == "past" else -1)
+    est_across = float(m[3]) * (1 if m[4] == "right" else -1)
+    assert abs(est_along - along) < 6.0 and abs(est_across - across) < 1.5, (said, report.notes)
+
+
+def test_touchdown_text_says_the_signed_offsets():
+    assert touchdown_text(2.04, -0.31) == "Touchdown 2.0m past the land point, 0.3m left of the line"
+    assert touchdown_text(-6.6, 0.12) == "Touchdown 6.6m before the land point, 0.1m right of the line"
