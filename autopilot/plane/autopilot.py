@@ -31,6 +31,9 @@ log = logging.getLogger(__name__)
 TRUTH_EKF_TYPE = 10
 ARSPD_CAL_SAMPLES = 20            # zero-offset calibration at boot (AP_Airspeed: 2 s at 10 Hz)
 ARSPD_FILTER = 0.3                # AP_Airspeed's 0.7/0.3 low-pass of the raw airspeed, per sample
+STALL_MARGIN = 1.2                # AIRSPEED_MIN is set 20 % above the stall (ArduPlane's tuning
+                                  # guide): in flight below AIRSPEED_MIN / 1.2, a stall warning
+STALL_WARN_MIN_HEIGHT_M = 5.0     # ... above this height (not the flare, rollout or a launch)
 
 
 class PlaneAutopilot(AutopilotHost):
@@ -58,6 +61,7 @@ class PlaneAutopilot(AutopilotHost):
         self._apply_special_params()
         self.armed = False
         self.landed = True
+        self._stall_warned = False
         self.origin: Location | None = None
         self.home: Location | None = None
         self.home_ned = np.zeros(3)
@@ -157,7 +161,20 @@ class PlaneAutopilot(AutopilotHost):
         else:
             self.psp[PP_BRAKE] = 0.0
             self.mode_obj.update_disarmed(dt)
+        self._stall_watch()
         self.devices.update(dt)
+
+    def _stall_watch(self) -> None:
+        """One STATUSTEXT when the airspeed falls below AIRSPEED_MIN / STALL_MARGIN (the
+        stall speed it implies) in flight; again only once it has been back above AIRSPEED_MIN."""
+        if not self.armed or self.landed or self.altitude_above_home_m < STALL_WARN_MIN_HEIGHT_M:
+            return
+        eas, floor = float(self.pst[PS_EAS]), float(self.params["AIRSPEED_MIN"])
+        if not self._stall_warned and eas < floor / STALL_MARGIN:
+            self._stall_warned = True
+            self.text(f"Stall warning: airspeed {eas:.1f}m/s, AIRSPEED_MIN {floor:g}", Severity.CRITICAL)
+        elif self._stall_warned and eas > floor:
+            self._stall_warned = False
 
     @property
     def servo_pwm(self) -> np.ndarray:

@@ -110,6 +110,14 @@ class Auto(FlightMode):
         nav = self.ap.mission.nav_items() if self.ap.mission.items else []
         if not nav:
             return "no mission"
+        for it in nav:
+            if it.command == NAV_LAND and it.x == 0 and it.y == 0:
+                return f"NAV_LAND #{it.seq} has no location"
+        runner = self.ap.runner
+        resume = runner.nav_item if not runner.finished and runner.nav_seq else None
+        first = resume or nav[0]
+        if self.ap.landed and first.command != NAV_TAKEOFF:
+            return f"on the ground and mission item #{first.seq} is not NAV_TAKEOFF"
         return ""
 
     def arming_refusal(self) -> str:
@@ -167,6 +175,12 @@ class Auto(FlightMode):
         elif c == NAV_LAND:
             land_h = self._height_of(item) if (item.x or item.y) else ap.home_height_m
             self.task = Land(self, prev_ne, prev_h, self._ne_of(item), land_h)
+            if self.task.too_steep():
+                # the runway is too short for the approach: no landing, loiter where the
+                # approach starts (a new mission, or another mode, takes it from there)
+                ap.text(f"Landing #{item.seq} refused: loitering at {prev_h - ap.home_height_m:.0f}m",
+                        Severity.WARNING)
+                self.task = Loiter(self, prev_ne, prev_h, self.loiter_radius_m())
         elif c == NAV_RETURN_TO_LAUNCH:
             alt = self.params["RTL_ALTITUDE"]
             self.task = Waypoint(self, prev_ne, ap.home_ned[0:2],
@@ -180,8 +194,13 @@ class Auto(FlightMode):
     def _reached(self) -> None:
         item = self.item
         if item is not None:
-            self.ap.emit(EventKind.ITEM_REACHED, f"Reached waypoint #{item.seq}", Severity.INFO,
-                         {"seq": item.seq})
+            task = self.task
+            if isinstance(task, Waypoint) and task.dist_m is not None:
+                # ArduPlane verify_nav_wp: reached within the turn distance, or flown past
+                text = f"{'Passed' if task.passed else 'Reached'} waypoint #{item.seq} dist {task.dist_m:.0f}m"
+            else:
+                text = f"Reached waypoint #{item.seq}"
+            self.ap.emit(EventKind.ITEM_REACHED, text, Severity.INFO, {"seq": item.seq})
         if item is not None and item.command == NAV_RETURN_TO_LAUNCH:
             self.task = Loiter(self, self.ap.home_ned[0:2], self.task.height_m, self.loiter_radius_m())
             self.item = None

@@ -106,6 +106,8 @@ class Waypoint(NavTask):
         self.target = np.asarray(target_ne, dtype=float)
         self.height_m = height_m
         self.radius_m = radius_m if radius_m > 0 else float(self.params["WP_RADIUS"])
+        self.dist_m: float | None = None      # when done: how far from the target, m
+        self.passed = False                   # done by flying past the target's line
 
     def update(self, dt: float) -> bool:
         self.sp.leg(self.prev, self.target)
@@ -115,7 +117,10 @@ class Waypoint(NavTask):
         turn = min(self.radius_m, max(5.0, float(self.ap.pst[PS_L1_DIST])))
         ab = self.target - self.prev
         past = float(np.dot(here - self.target, ab)) > 0.0 if np.linalg.norm(ab) > 1.0 else False
-        return dist <= turn or past
+        if dist <= turn or past:
+            self.dist_m, self.passed = dist, dist > turn
+            return True
+        return False
 
 
 class Loiter(NavTask):
@@ -186,11 +191,19 @@ class Land(NavTask):
         self.touchdown_ne: np.ndarray | None = None
         self.stopped_at: float | None = None
 
-    def start(self) -> None:
-        slope = math.degrees(math.atan2(self.prev_h - self.land_h, max(self.length, 1.0)))
-        if slope > self.params["LAND_SLOPE_MAX"]:
-            self.ap.text(f"Landing slope {slope:.1f} deg too steep (runway too short for "
-                         f"LAND_SLOPE_MAX {self.params['LAND_SLOPE_MAX']:g})", Severity.WARNING)
+    def slope_deg(self) -> float:
+        """The glide slope from the approach start to the land point, deg."""
+        return math.degrees(math.atan2(self.prev_h - self.land_h, max(self.length, 1.0)))
+
+    def too_steep(self) -> bool:
+        """True (and a STATUSTEXT saying why) when the approach is steeper than
+        LAND_SLOPE_MAX: the runway ahead of the land point is too short for the height."""
+        slope = self.slope_deg()
+        if slope <= self.params["LAND_SLOPE_MAX"]:
+            return False
+        self.ap.text(f"Landing slope {slope:.1f} deg too steep (runway too short for "
+                     f"LAND_SLOPE_MAX {self.params['LAND_SLOPE_MAX']:g})", Severity.WARNING)
+        return True
 
     def _approach_speed(self) -> float:
         v = self.params["TECS_LAND_ARSPD"]
