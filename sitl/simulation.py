@@ -67,16 +67,18 @@ def plane_airframe_from_spec(spec) -> PlaneAirframe:
                          battery_capacity_mah=spec.battery.capacity_ah * 1000.0, launch=launch)
 
 
-def flyable_spec(vehicle: str):
+def flyable_spec(vehicle: str, airborne: bool = False):
     """The vehicle's spec (name or .toml path), if the internal autopilot can fly it:
     a clear error for a bad vehicle file, and VehicleKindError for a kind it cannot fly
-    or an aircraft whose data hold only in the air (it has no ground start)."""
+    or, unless ``airborne`` (a trimmed start state is given), an aircraft whose data hold
+    only in the air (it has no ground start)."""
     spec = load_vehicle(vehicle)
-    if spec.kind == "fixedwing" and spec.start.airborne:
+    if spec.kind == "fixedwing" and spec.start.airborne and not airborne:
         raise VehicleKindError(
             f"{spec.name} cannot start on the ground: {spec.start.reason or 'its data file says it starts airborne'}; "
-            f"the simulator has no airborne start yet, so fly it open-loop with `skyloop response "
-            f"--vehicle {spec.name} --nonlinear`")
+            f"give it an airborne start in trim (SimConfig.start_state = "
+            f"tools.analysis.aircraft.trim.airborne_start(...)), or fly it open-loop with "
+            f"`skyloop response --vehicle {spec.name} --nonlinear`")
     if spec.kind not in ("multirotor", "fixedwing"):
         raise VehicleKindError(
             f"{spec.name} is a {KIND_NAMES.get(spec.kind, spec.kind)}: the internal autopilot (and "
@@ -110,6 +112,9 @@ class SimConfig:
     sensors: SensorSpecs = field(default_factory=SensorSpecs)
     fast_path: bool = True               # fused tick kernel (sitl.fastpath); False: step by step
     payload: PayloadSpec | None = None   # a payload to carry (None: the vehicle file's, if any)
+    # an aircraft's airborne start: its state (position NED from home, m) and commands,
+    # e.g. a trim (tools.analysis.aircraft.trim.airborne_start); None: on the ground
+    start_state: tuple | None = None
 
 
 def _period_us(rate_hz: float, what: str) -> int:
@@ -126,11 +131,15 @@ class Simulation:
                  **kw) -> None:
         cfg = config or SimConfig(**kw)
         self.config = cfg
-        self.spec = flyable_spec(cfg.vehicle)
+        airborne = cfg.start_state is not None
+        self.spec = flyable_spec(cfg.vehicle, airborne)
         self.model = make_model(self.spec)
+        if airborne and self.spec.kind != "fixedwing":
+            raise SimulationError(f"an airborne start is for aircraft; {self.spec.name} is not one")
+        state = None if not airborne else np.asarray(cfg.start_state[0], dtype=float)
         self.aircraft = Aircraft(self.model, home=cfg.home, wind=cfg.wind, seed=cfg.seed,
                                  physics_rate_hz=cfg.physics_rate_hz,
-                                 battery_drain=cfg.battery_drain, sensors=cfg.sensors)
+                                 battery_drain=cfg.battery_drain, sensors=cfg.sensors, state=state)
         self.is_plane = self.spec.kind == "fixedwing"
         if self.is_plane:
             self.airframe = plane_airframe_from_spec(self.spec)
@@ -138,6 +147,11 @@ class Simulation:
         else:
             self.airframe = airframe_from_spec(self.spec)
             params = table if table is not None else ParameterTable.for_vehicle(self.spec.name)
+        if airborne:
+            # calibrated on the ground before (ArduPlane ARSPD_SKIP_CAL with the stored
+            # ARSPD_OFFSET): a pitot cannot zero itself at cruise
+            params.set("ARSPD_SKIP_CAL", 1)
+            params.set("ARSPD_OFFSET", self.aircraft.sensors.airspeed.offset_pa)
         for name, value in cfg.params.items():
             params.set(name, value)
         self.autopilot = self._new_autopilot(params)
@@ -160,6 +174,10 @@ class Simulation:
         self._split_at_us = self.ap_period_us          # the first tick samples every sensor
         self._gps_due_s = math.inf
         self.devices = SimDevices(self, cfg.payload if cfg.payload is not None else getattr(self.spec, "payload", None))
+        if airborne:
+            self.aircraft.u[:] = np.asarray(cfg.start_state[1], dtype=float)
+            self.pilot.throttle = float(self.aircraft.u[-1])
+            self.autopilot.start_airborne()
 
     def _new_autopilot(self, params: ParameterTable, time_s: float = 0.0):
         if self.is_plane:
@@ -305,12 +323,18 @@ class Simulation:
         ap.set_pilot(self.pilot)
         if ap.params["AHRS_EKF_TYPE"] == TRUTH_EKF_TYPE and ap.origin is not None:
             ap.set_truth(ac.quaternion, ac.position_ned - self._origin_ned(), ac.velocity_ned)
+        elif ap.params["AHRS_EKF_TYPE"] == TRUTH_EKF_TYPE and self.config.start_state is not None:
+            # an airborne start flies on its attitude before the first fix gives an origin
+            # (the position, from home until then, is not used without one)
+            ap.set_truth(ac.quaternion, ac.position_ned, ac.velocity_ned)
 
     def _origin_ned(self) -> np.ndarray:
         if self._origin_offset is None:
             o = self.autopilot.origin
-            n, e, _ = geodetic_to_ned(self.config.home, GeoPoint(o.lat_deg, o.lon_deg, o.alt_m))
-            self._origin_offset = np.array([n, e, 0.0])
+            n, e, d = geodetic_to_ned(self.config.home, GeoPoint(o.lat_deg, o.lon_deg, o.alt_m))
+            # on the ground the origin's height is home's (its GPS altitude's noise left
+            # out); an airborne start's origin is the fix in the air, its height with it
+            self._origin_offset = np.array([n, e, d if self.config.start_state is not None else 0.0])
         return self._origin_offset
 
     # ------------------------------------------------------------------ helpers

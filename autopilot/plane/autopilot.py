@@ -107,6 +107,8 @@ class PlaneAutopilot(AutopilotHost):
         if not math.isfinite(dp_pa):
             self.airspeed_healthy = False
             return
+        if self.airspeed_offset_pa is None and self.params["ARSPD_SKIP_CAL"] >= 1:
+            self.airspeed_offset_pa = float(self.params["ARSPD_OFFSET"])
         if self.airspeed_offset_pa is None:
             self._cal.append(float(dp_pa))
             if len(self._cal) >= ARSPD_CAL_SAMPLES:
@@ -156,6 +158,8 @@ class PlaneAutopilot(AutopilotHost):
             self.nav.set_vehicle_state(self.armed, self.landed, self.time_s)
             self.nav.drain_events()
         self.psp[PP_ARMED] = 1.0 if self.armed else 0.0
+        if self.armed and self.home is None and self.position_ok:
+            self.set_home_here()                  # an airborne start's first fix
         if self.armed:
             self.mode_obj.update(dt)
         else:
@@ -231,6 +235,16 @@ class PlaneAutopilot(AutopilotHost):
         self.mode_obj.enter()
         self.emit(EventKind.ARMED, "Throttle armed", Severity.INFO)
         return Result.accept()
+
+    def start_airborne(self) -> None:
+        """The aircraft starts in flight (a data set that holds only there): armed and
+        flying in FBWA from the first tick, the pilot's sticks centred; home is set where
+        the first position estimate puts it (ArduPlane's home at the first fix)."""
+        self.landed = False
+        self.set_mode(Mode.FBWA, "airborne start")
+        self.armed = True
+        self.mode_obj.enter()
+        self.emit(EventKind.ARMED, "Throttle armed", Severity.INFO)
 
     def disarm(self, reason: str = "", force: bool = False) -> Result:
         if not self.armed:

@@ -74,6 +74,8 @@ PLANE_PARAMS: tuple[ParamDef, ...] = tuple([
     _p("ARSPD_TYPE", 100, 0, 100, "", "airspeed sensor: 0 none, 100 SITL pitot", integer=True),
     _p("ARSPD_USE", 1, 0, 2, "", "use the airspeed sensor for flight control", integer=True),
     _p("ARSPD_RATIO", 1.9936, 0.0, 4.0, "", "dp = EAS^2 / ratio", gain="ARSPD_RATIO"),
+    _p("ARSPD_OFFSET", 0.0, -1e4, 1e4, "Pa", "stored zero offset (the last calibration's)"),
+    _p("ARSPD_SKIP_CAL", 0, 0, 2, "", "1: no calibration at boot, use ARSPD_OFFSET", integer=True),
     # --- L1 navigation ---
     _p("NAVL1_PERIOD", 17, 1, 60, "s", "L1 period (lower: tighter tracking)", gain="L1_PERIOD"),
     _p("NAVL1_DAMPING", 0.75, 0.6, 1.0, "", "L1 damping ratio", gain="L1_DAMPING"),

@@ -298,5 +298,15 @@ def assert_is_equilibrium(model, trim: FixedWingTrim, tol: float = 1e-6) -> None
         raise TrimError(f"{model.name}: trim is not an equilibrium (max rate {np.max(np.abs(steady)):.3g})")
 
 
-__all__ = ["FixedWingTrim", "assert_is_equilibrium", "pitch_from_climb",
+def airborne_start(model, home_alt_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """The state and commands of an airborne start (``sitl.simulation.SimConfig.start_state``):
+    the data set's flight condition trimmed level, heading north over home, at the
+    condition's altitude (``home_alt_m``: home's, m AMSL; the start is that much lower)."""
+    trim = trim_fixedwing(model)
+    x = trim.x.copy()
+    x[0:3] = (0.0, 0.0, -(trim.altitude_m - home_alt_m))
+    return x, trim.u.copy()
+
+
+__all__ = ["FixedWingTrim", "airborne_start", "assert_is_equilibrium", "pitch_from_climb",
            "specific_force_body", "trim_fixedwing", "trim_state"]
