@@ -18,9 +18,8 @@ import math
 import control
 import numpy as np
 
-SERVO_THROW_DEG = 45.0
-SCALER_MIN, SCALER_MAX = 0.5, 2.0
-R2D = 180.0 / math.pi
+from autopilot.plane.attitude import RAD2DEG as R2D
+from autopilot.plane.attitude import SCALER_MAX, SCALER_MIN, SERVO_THROW_DEG
 
 
 def speed_scaler(scaling_speed: float, eas: float) -> float:
@@ -31,6 +30,21 @@ def speed_scaler(scaling_speed: float, eas: float) -> float:
 def _surface_gain(spec, k: int, reversed_: bool) -> float:
     """rad of surface ``k`` (0 elevator, 1 aileron, 2 rudder) per unit normalised output."""
     return (-1.0 if reversed_ else 1.0) * spec.surfaces[k].limit_rad
+
+
+def _rate_loop(size: int, angle: int, rate_row: np.ndarray, integ: int, s: float, kp: float,
+               ki: float, kff: float, tc: float) -> tuple:
+    """Rows (over the closed-loop state, length ``size``) of the controller's output in
+    degrees of throw and of its integrator's derivative, and their input gains:
+    ``rate_dem = (dem - x[angle]) / tc``, ``e = rate_dem - rate_row @ x``,
+    ``out = s^2 kp R e + x[integ] + kff s R rate_dem``, ``d x[integ]/dt = s^2 ki R e``."""
+    row_dem = np.zeros(size)
+    row_dem[angle] = -1.0 / tc
+    row_e = row_dem - rate_row
+    out_row = s * s * kp * R2D * row_e + kff * s * R2D * row_dem
+    out_row[integ] += 1.0
+    out_in = (s * s * kp + kff * s) * R2D / tc
+    return out_row, out_in, s * s * ki * R2D * row_e, s * s * ki * R2D / tc
 
 
 def pitch_closed_loop(models, spec, params, eas: float) -> control.StateSpace:
@@ -50,20 +64,13 @@ def pitch_closed_loop(models, spec, params, eas: float) -> control.StateSpace:
     bin_ = np.zeros((n + 2, 1))
     big[:n, :n] = a
     big[:n, n] = b
-    # rate_dem = (th_dem - th)/tc ; e = rate_dem - q (rad/s)
-    # out_deg = s^2 kp R e + z + kff s R rate_dem ; de_cmd = g out_deg
-    row_th = np.zeros(n + 2)
-    row_th[ith] = -1.0 / tc
-    row_e = row_th.copy()
-    row_e[iq] -= 1.0
-    out_row = s * s * kp * R2D * row_e + kff * s * R2D * row_th
-    out_row[n + 1] += 1.0
-    out_in = s * s * kp * R2D / tc + kff * s * R2D / tc
-    big[n, :] = g * out_row / tau
+    rate = np.zeros(n + 2)
+    rate[iq] = 1.0
+    out_row, out_in, int_row, int_in = _rate_loop(n + 2, ith, rate, n + 1, s, kp, ki, kff, tc)
+    big[n, :] = g * out_row / tau               # the elevator servo: de_cmd = g out
     big[n, n] -= 1.0 / tau
     bin_[n, 0] = g * out_in / tau
-    big[n + 1, :] = s * s * ki * R2D * row_e
-    bin_[n + 1, 0] = s * s * ki * R2D / tc
+    big[n + 1, :], bin_[n + 1, 0] = int_row, int_in
     c = np.hstack([lon.C, np.zeros((lon.C.shape[0], 2))])
     c[:, n] += lon.D[:, 0]
     return control.ss(big, bin_, c, np.zeros((c.shape[0], 1)), inputs=["pitch_dem"],
@@ -90,22 +97,16 @@ def roll_closed_loop(models, spec, params, eas: float, alpha_rad: float) -> cont
     big[:n, :n] = a
     big[:n, n] = b[:, 0]
     big[:n, n + 1] = b[:, 1]
-    row_phi = np.zeros(n + 3)
-    row_phi[iphi] = -1.0 / tc
-    row_e = row_phi.copy()
-    row_e[ip] -= math.cos(alpha_rad)          # body p from the stability-axis p, r
-    row_e[ir] += math.sin(alpha_rad)
-    out_row = s * s * kp * R2D * row_e + kff * s * R2D * row_phi
-    out_row[n + 2] += 1.0
-    out_in = s * s * kp * R2D / tc + kff * s * R2D / tc
+    rate = np.zeros(n + 3)
+    rate[ip], rate[ir] = math.cos(alpha_rad), -math.sin(alpha_rad)   # body p from p_s, r_s
+    out_row, out_in, int_row, int_in = _rate_loop(n + 3, iphi, rate, n + 2, s, kp, ki, kff, tc)
     big[n, :] = ga * out_row / ta
     big[n, n] -= 1.0 / ta
     bin_[n, 0] = ga * out_in / ta
     big[n + 1, :] = gr * out_row / tr
     big[n + 1, n + 1] -= 1.0 / tr
     bin_[n + 1, 0] = gr * out_in / tr
-    big[n + 2, :] = s * s * ki * R2D * row_e
-    bin_[n + 2, 0] = s * s * ki * R2D / tc
+    big[n + 2, :], bin_[n + 2, 0] = int_row, int_in
     c = np.hstack([lat.C, np.zeros((lat.C.shape[0], 3))])
     c[:, n:n + 2] += lat.D
     return control.ss(big, bin_, c, np.zeros((c.shape[0], 1)), inputs=["roll_dem"],
