@@ -70,15 +70,21 @@ def sensors_enabled(link: VehicleLink, present: int) -> int:
     return present if link.ap.ahrs_initialised else present & ~M.MAV_SYS_STATUS_AHRS
 
 
-def sensor_health(link: VehicleLink) -> int:
+def navigation_health(link: VehicleLink, healthy: int) -> int:
+    """``healthy`` less the AHRS, gyro/accelerometer and GPS bits that are not healthy."""
     ap = link.ap
-    healthy = SENSORS_PRESENT
     if not ap.ahrs_healthy:
         healthy &= ~M.MAV_SYS_STATUS_AHRS
     if not ap.attitude_ok:
         healthy &= ~(M.MAV_SYS_STATUS_SENSOR_3D_GYRO | M.MAV_SYS_STATUS_SENSOR_3D_ACCEL)
     if ap.gps is None or ap.gps.fix_type < 3:
         healthy &= ~M.MAV_SYS_STATUS_SENSOR_GPS
+    return healthy
+
+
+def sensor_health(link: VehicleLink) -> int:
+    ap = link.ap
+    healthy = navigation_health(link, SENSORS_PRESENT)
     if ap.failsafe.battery_stage:
         healthy &= ~M.MAV_SYS_STATUS_SENSOR_BATTERY
     if not ap.failsafe.rc_ok():
@@ -105,8 +111,13 @@ def battery_remaining_pct(link: VehicleLink) -> int:
 def sys_status(link: VehicleLink) -> bytes:
     ap = link.ap
     present = SENSORS_PRESENT | (M.MAV_SYS_STATUS_GEOFENCE if ap.params["FENCE_ENABLE"] else 0)
-    b = ap.battery
-    enabled, health = sensors_enabled(link, present), sensor_health(link)
+    return sys_status_of(link, present, sensor_health(link))
+
+
+def sys_status_of(link: VehicleLink, present: int, health: int) -> bytes:
+    """SYS_STATUS with these sensors present and healthy, the battery's state."""
+    b = link.ap.battery
+    enabled = sensors_enabled(link, present)
     return link.encoder.sys_status(present, enabled, health, 150,
                                    clamp_int(b.voltage_v * 1000, 0, 65535),
                                    clamp_int(b.current_a * 100, -1, 32767),
@@ -211,7 +222,8 @@ def battery_charge_state(link: VehicleLink) -> int:
     ap = link.ap
     if ap.battery.voltage_v <= 0.0:
         return M.MAV_BATTERY_CHARGE_STATE_UNHEALTHY
-    return CHARGE_STATES[ap.failsafe.battery_stage]
+    fs = ap.failsafe                    # None: no battery failsafe (the plane autopilot)
+    return CHARGE_STATES[fs.battery_stage if fs is not None else 0]
 
 
 def battery_status(link: VehicleLink) -> bytes:
@@ -285,7 +297,7 @@ def mission_state(link: VehicleLink) -> tuple[int, int, int]:
         state = M.MISSION_STATE_NO_MISSION
     elif ap.runner.finished:
         state = M.MISSION_STATE_COMPLETE
-    elif ap.mode == Mode.AUTO and ap.armed:
+    elif ap.mode == link.modes.AUTO and ap.armed:
         state = M.MISSION_STATE_ACTIVE
     elif ap.runner.nav_seq:
         state = M.MISSION_STATE_PAUSED
@@ -296,7 +308,7 @@ def mission_state(link: VehicleLink) -> tuple[int, int, int]:
 
 def mission_current(link: VehicleLink) -> bytes:
     seq, total, state = mission_state(link)
-    mode = 1 if link.ap.mode == Mode.AUTO else 0
+    mode = 1 if link.ap.mode == link.modes.AUTO else 0
     return link.encoder.mission_current(seq, total, state, mode)
 
 
