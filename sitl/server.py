@@ -40,7 +40,6 @@ from sitl.mavlink.state import VehicleLink
 from sitl.mavlink.streams import Streams
 from sitl.sim_params import LINK_PARAMS, SIM_PARAMS, apply_sim_param
 from sitl.simulation import SimConfig, Simulation, flyable_spec, vehicle_table
-from autopilot.params import ParameterTable
 from skyloop.errors import LinkError
 from vehicles import DEFAULT_HOME, GeoPoint, WindSpec
 

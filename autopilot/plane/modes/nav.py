@@ -12,7 +12,7 @@ from autopilot.io import Severity
 from autopilot.layout import M_IMU
 from autopilot.plane.layout import (PP_BRAKE, PP_FLARE, PP_GROUND, PP_LAND_FRAC, PP_LANDING, PP_LEVEL,
                                     PP_PITCH_MIN_DEM, PP_ROLL_LIM, PP_SINK_DEM, PP_THR_MAX_DEM, PS_L1_DIST,
-                                    SPD_TAKEOFF, SPD_TECS)
+                                    SPD_TAKEOFF)
 
 AIRBORNE_HEIGHT_M = 2.0           # a takeoff counts as airborne this high above its start
 LEVEL_ROLL_LIMIT_RAD = math.radians(5.0)   # ArduPlane LEVEL_ROLL_LIMIT in the flare

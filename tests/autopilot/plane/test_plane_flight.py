@@ -7,7 +7,6 @@ import re
 import numpy as np
 import pytest
 
-from autopilot.io import EventKind
 from autopilot.plane.layout import PS_ROLL_DEM
 from autopilot.plane.modes import Mode
 from autopilot.plane.modes.nav import touchdown_text

@@ -28,6 +28,7 @@ def _touchdown(seed: int, wind: WindSpec) -> tuple[float, float, object]:
     return along, across, report
 
 
+@pytest.mark.heavy
 @pytest.mark.parametrize("wind_from_deg", [None, 90.0, 270.0], ids=["calm", "cross-from-east", "cross-from-west"])
 def test_touchdown_within_10_m_along_and_3_m_across_seeds_0_to_9(wind_from_deg):
     wind = WindSpec() if wind_from_deg is None else WindSpec(8.0, wind_from_deg)
