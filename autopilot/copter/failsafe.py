@@ -19,8 +19,7 @@ landing forced by a battery failsafe continues through a later GCS or radio fail
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-
+from autopilot.battery_monitor import BatteryMonitor, HoldTimer
 from autopilot.copter.api import CopterApi
 from autopilot.copter.fence import GIVE_UP_DISTANCE_M, FenceRegion, breaches, fence_names
 from autopilot.copter.modes.base import Mode
@@ -43,37 +42,19 @@ PRIORITY = (TERMINATE, LAND, RTL, NONE)
 RC_CONTINUE_IF_AUTO, GCS_CONTINUE_IF_AUTO, RC_CONTINUE_IF_GUIDED = 1, 2, 4
 CONTINUE_IF_LANDING, GCS_CONTINUE_IF_PILOT_CONTROL = 8, 16
 AUTOPILOT_MODES = {Mode.AUTO, Mode.GUIDED, Mode.RTL, Mode.LAND}      # Mode::is_autopilot()
-BATTERY_LEVELS = ("", "low", "critical")
-
-
-@dataclass
-class _Timer:
-    """How long a condition has held (simulation s), reset when it stops."""
-
-    since: float | None = None
-
-    def held(self, cond: bool, t: float) -> float:
-        if not cond:
-            self.since = None
-            return -1.0
-        if self.since is None:
-            self.since = t
-        return t - self.since
 
 
 class FailsafeMonitor:
     def __init__(self, ap: CopterApi) -> None:
         self.ap = ap
-        self.battery_stage = 0          # 0 ok, 1 low, 2 critical (AP_BattMonitor::Failsafe)
-        self._battery_priority = len(PRIORITY)
-        self._low_volt, self._crit_volt = _Timer(), _Timer()
+        self.battery = BatteryMonitor(ap, PRIORITY)
         self.gcs_active = False
         self.rc_active = False
         self._rc_frame_s: float | None = None
         self._rc_low_frames = 0
         self.fence_active = 0           # bits of the fences breached (and acted on)
         self.ekf_active = False
-        self._ekf_bad = _Timer()
+        self._ekf_bad = HoldTimer()
         self.regions: list[FenceRegion] = []
 
     # ------------------------------------------------------------------ checks
@@ -86,24 +67,16 @@ class FailsafeMonitor:
         """The fences the vehicle is outside of ('Max Alt fence', ...; '' when inside or off)."""
         return fence_names(sum(breaches(self.ap, self.regions)))
 
-    def _battery_levels(self) -> tuple[bool, bool, bool, bool]:
-        """(low voltage, low capacity, critical voltage, critical capacity) now."""
-        prm = self.ap.params
-        b = self.ap.battery
-        remaining = prm["BATT_CAPACITY"] - b.consumed_mah
-        below = lambda name: prm[name] > 0 and 0 < b.voltage_v < prm[name]
-        short = lambda name: prm[name] > 0 and remaining < prm[name]
-        return below("BATT_LOW_VOLT"), short("BATT_LOW_MAH"), below("BATT_CRT_VOLT"), short("BATT_CRT_MAH")
+    @property
+    def battery_stage(self) -> int:
+        """0 ok, 1 low, 2 critical (AP_BattMonitor::Failsafe)."""
+        return self.battery.stage
 
     # ------------------------------------------------------------------ update
     def update(self) -> None:
         ap = self.ap
         t = ap.time_s
-        if ap.armed:
-            self._check_battery(t)
-        else:
-            self._low_volt.held(False, t)
-            self._crit_volt.held(False, t)
+        self._check_battery(t)
         self._check_rc()
         self._check_gcs(t)
         if self.ekf_active and ap.position_ok and not ap.ekf_check.failing:   # failsafe_ekf_off_event
@@ -118,22 +91,12 @@ class FailsafeMonitor:
 
     def _check_battery(self, t: float) -> None:
         ap = self.ap
-        prm = ap.params
-        low_v, low_c, crit_v, crit_c = self._battery_levels()
-        timer = prm["BATT_LOW_TIMER"]
-        crit = self._crit_volt.held(crit_v, t) >= timer or crit_c
-        low = self._low_volt.held(low_v, t) >= timer or low_c
-        stage = 2 if crit else 1 if low else 0
-        if stage <= self.battery_stage:
+        stage = self.battery.escalation(t)
+        if not stage:
             return
-        self.battery_stage = stage
-        b = ap.battery
-        ap.text(f"Battery 1 is {BATTERY_LEVELS[stage]} {b.voltage_v:.2f}V used {b.consumed_mah:.0f} mAh",
-                Severity.WARNING)
-        action = BATT_ACTIONS.get(int(prm["BATT_FS_CRT_ACT" if stage == 2 else "BATT_FS_LOW_ACT"]), RTL)
-        if PRIORITY.index(action) > self._battery_priority:
+        action = BATT_ACTIONS.get(self.battery.action_param(stage), RTL)
+        if not self.battery.outranks(action):
             return
-        self._battery_priority = PRIORITY.index(action)
         if self._should_disarm():
             self._announce("Battery", "Disarming")
             ap.disarm("battery failsafe", force=True)
@@ -237,7 +200,7 @@ class FailsafeMonitor:
                    pilot_control: bool = False) -> bool:
         """The exceptions events.cpp makes before acting (each announced as it does)."""
         ap = self.ap
-        if self._landing() and self.battery_stage and self._battery_priority <= PRIORITY.index(LAND):
+        if self._landing() and self.battery_stage and self.battery.rank <= PRIORITY.index(LAND):
             self._announce(f"{source} + Battery", "Continuing Landing")
         elif self._landing() and self._option(CONTINUE_IF_LANDING):
             self._announce(source, "Continuing Landing")

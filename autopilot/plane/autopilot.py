@@ -15,6 +15,7 @@ import math
 import numpy as np
 
 from autopilot.devices import Devices
+from autopilot.ekf.layout import AID_NONE
 from autopilot.ekf.status import NavFilter
 from autopilot.io import BatteryReading, Event, EventKind, GpsReading, PilotInput, Result, Severity
 from autopilot.layout import G, G_TRUTH, M_DT, M_FLAGS, M_TAS, N_G, N_MS, N_ST, NEW_TAS, S_POS, S_VEL, S_WIND
@@ -22,6 +23,7 @@ from autopilot.host import AutopilotHost
 from autopilot.location import Location
 from autopilot.mission import Mission, MissionRunner
 from autopilot.params import ParameterTable
+from autopilot.plane.failsafe import PlaneFailsafe
 from autopilot.plane.fastloop import plane_fast_loop_nb
 from autopilot.plane.layout import N_PG, N_PSP, N_PST, PG, PP_ARMED, PP_BRAKE, PS_EAS, PS_PWM
 from autopilot.plane.modes import MODE_CLASSES, Mode
@@ -34,6 +36,7 @@ ARSPD_FILTER = 0.3                # AP_Airspeed's 0.7/0.3 low-pass of the raw ai
 STALL_MARGIN = 1.2                # AIRSPEED_MIN is set 20 % above the stall (ArduPlane's tuning
                                   # guide): in flight below AIRSPEED_MIN / 1.2, a stall warning
 STALL_WARN_MIN_HEIGHT_M = 5.0     # ... above this height (not the flare, rollout or a launch)
+TAS_RETRY_S = 5.0                 # EKF3 tasRetryTime_ms: airspeed fusion timed out after this
 
 
 class PlaneAutopilot(AutopilotHost):
@@ -73,7 +76,7 @@ class PlaneAutopilot(AutopilotHost):
         self._event_listeners: list = []
         self.mission = Mission()
         self.runner = MissionRunner(self)
-        self.failsafe = None
+        self.failsafe = PlaneFailsafe(self)
         self.devices = Devices(self, airframe.n_motors)
         self.camera, self.mount, self.servos = self.devices.camera, self.devices.mount, self.devices.servos
         self.truth_state: np.ndarray | None = None
@@ -161,6 +164,7 @@ class PlaneAutopilot(AutopilotHost):
         else:
             self.psp[PP_BRAKE] = 0.0
             self.mode_obj.update_disarmed(dt)
+        self.failsafe.update()
         self._stall_watch()
         self.devices.update(dt)
 
@@ -199,6 +203,23 @@ class PlaneAutopilot(AutopilotHost):
     def height_m(self) -> float:
         """Estimated height up from the EKF origin, m (TECS's height)."""
         return float(-self.st[S_POS + 2])
+
+    @property
+    def dead_reckoning(self) -> bool:
+        """EKF3's status.flags.dead_reckoning: aiding, no GPS position, the position carried
+        on by wind-relative navigation (airspeed fused within tasRetryTime, zero sideslip)."""
+        if self.g[G_TRUTH] or self.origin is None:
+            return False
+        e = self.nav.e
+        return (int(e["aiding"]) != AID_NONE and float(e["t_filter"]) - float(e["last_tas_pass_t"]) <= TAS_RETRY_S
+                and not super().position_ok)
+
+    @property
+    def position_ok(self) -> bool:
+        """Plane's have_position (AHRS get_location): the host's absolute position, or in
+        flight the dead-reckoned one (EKF3's getLLH is valid on horiz_pos_rel, which
+        wind-relative navigation keeps after a GPS loss)."""
+        return super().position_ok or (self.armed and not self.landed and self.dead_reckoning)
 
     # ------------------------------------------------------------------ arming
     def prearm_failures(self) -> list[str]:

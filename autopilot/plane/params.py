@@ -114,7 +114,7 @@ PLANE_PARAMS: tuple[ParamDef, ...] = tuple([
     _p("FS_LONG_ACTN", 0, 0, 4, "", "long failsafe: 0 continue in AUTO else RTL, 1 RTL, 2 glide, 3 parachute, 4 AUTO", integer=True),
     _p("FS_SHORT_TIMEOUT", 1.5, 1, 100, "s", "short failsafe after this long"),
     _p("FS_LONG_TIMEOUT", 5, 1, 300, "s", "long failsafe after this long"),
-    _p("FS_GCS_ENABL", 0, 0, 2, "", "GCS failsafe: 1 heartbeat lost, 2 also RSSI", integer=True),
+    _p("FS_GCS_ENABL", 0, 0, 3, "", "GCS failsafe: 1 heartbeat lost, 2 also RADIO_STATUS RSSI, 3 heartbeat lost in AUTO", integer=True),
     _p("THR_FAILSAFE", 1, 0, 2, "", "RC throttle failsafe: 0 off, 1 on, 2 report only", integer=True),
     _p("THR_FS_VALUE", 950, 925, 2200, "PWM", "throttle pulse below which the RC failsafe triggers"),
     # --- ArduPlane's meanings of shared names ---
@@ -123,6 +123,7 @@ PLANE_PARAMS: tuple[ParamDef, ...] = tuple([
     _p("BATT_FS_CRT_ACT", 0, 0, 6, "", "critical battery action: as BATT_FS_LOW_ACT", integer=True),
     _p("FENCE_ACTION", 1, 0, 7, "", "breach action (ArduPlane): 0 report only, 1 RTL, 6 guided, "
        "7 guided with pilot throttle", integer=True),
+    _p("FENCE_RET_ALT", 0, 0, 32767, "m", "fence breach GUIDED return altitude above home (0: RTL_ALTITUDE)"),
     # --- outputs ---
     *[_p(f"SERVO{n}_REVERSED", 0, 0, 1, "", f"output {n} reversed", integer=True, gain=f"SERVO{n}_REV")
       for n in range(1, 5)],

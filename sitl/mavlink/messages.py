@@ -82,21 +82,28 @@ def navigation_health(link: VehicleLink, healthy: int) -> int:
     return healthy
 
 
-def sensor_health(link: VehicleLink) -> int:
+def failsafe_health(link: VehicleLink, healthy: int) -> int:
+    """``healthy`` less the battery bit after a battery failsafe, the RC receiver's without
+    RC (or in its failsafe), and the geofence's while a fence is breached."""
     ap = link.ap
-    healthy = navigation_health(link, SENSORS_PRESENT)
     if ap.failsafe.battery_stage:
         healthy &= ~M.MAV_SYS_STATUS_SENSOR_BATTERY
     if not ap.failsafe.rc_ok():
         healthy &= ~M.MAV_SYS_STATUS_SENSOR_RC_RECEIVER
-    if prearm_failures(ap) and not ap.armed:
-        healthy &= ~M.MAV_SYS_STATUS_PREARM_CHECK
     # ArduPilot sets the geofence health bit whenever the fence has not failed, enabled or
     # not (GCS_MAVLINK::update_sensor_status_flags); MAVProxy announces "fence breach" on a
     # cleared bit, so a disabled fence must still read healthy
     healthy |= M.MAV_SYS_STATUS_GEOFENCE
     if ap.params["FENCE_ENABLE"] and ap.failsafe.fence_breach():
         healthy &= ~M.MAV_SYS_STATUS_GEOFENCE
+    return healthy
+
+
+def sensor_health(link: VehicleLink) -> int:
+    ap = link.ap
+    healthy = failsafe_health(link, navigation_health(link, SENSORS_PRESENT))
+    if prearm_failures(ap) and not ap.armed:
+        healthy &= ~M.MAV_SYS_STATUS_PREARM_CHECK
     return healthy
 
 
@@ -222,8 +229,7 @@ def battery_charge_state(link: VehicleLink) -> int:
     ap = link.ap
     if ap.battery.voltage_v <= 0.0:
         return M.MAV_BATTERY_CHARGE_STATE_UNHEALTHY
-    fs = ap.failsafe                    # None: no battery failsafe (the plane autopilot)
-    return CHARGE_STATES[fs.battery_stage if fs is not None else 0]
+    return CHARGE_STATES[ap.failsafe.battery_stage]
 
 
 def battery_status(link: VehicleLink) -> bytes:

@@ -19,8 +19,8 @@ from autopilot.plane.layout import (NAV_NONE, PP_HGT_DEM, PP_LANDING, PP_NAV, PP
                                     PS_WP_DIST, PS_XTRACK, SPD_NONE)
 from autopilot.plane.modes import Mode
 from sitl.mavlink.codec import mavlink as M
-from sitl.mavlink.messages import (BUILDERS, SENSORS_PRESENT, _heading_cdeg, navigation_health,
-                                   sys_status_of)
+from sitl.mavlink.messages import (BUILDERS, SENSORS_PRESENT, _heading_cdeg, failsafe_health,
+                                   navigation_health, sys_status_of)
 from sitl.mavlink.state import VehicleLink, clamp_int
 
 CH_THROTTLE = 2                        # servo channel 3 (ArduPlane's throttle) in pst[PS_OUT:]
@@ -46,10 +46,13 @@ def plane_base_mode(link: VehicleLink) -> int:
 
 def plane_system_status(link: VehicleLink) -> int:
     """GCS_MAVLINK_Plane::vehicle_system_status: CALIBRATING while the attitude is not yet
-    known (ArduPlane's INITIALISING), ACTIVE while flying, STANDBY otherwise."""
+    known (ArduPlane's INITIALISING), CRITICAL in a failsafe (any_failsafe_triggered),
+    ACTIVE while flying, STANDBY otherwise."""
     ap = link.ap
     if not ap.attitude_ok:
         return M.MAV_STATE_CALIBRATING
+    if ap.failsafe.any_triggered:
+        return M.MAV_STATE_CRITICAL
     return M.MAV_STATE_ACTIVE if ap.armed and not ap.landed else M.MAV_STATE_STANDBY
 
 
@@ -60,7 +63,7 @@ def plane_heartbeat(link: VehicleLink) -> bytes:
 
 def plane_sensor_health(link: VehicleLink) -> int:
     ap = link.ap
-    healthy = navigation_health(link, PLANE_SENSORS | M.MAV_SYS_STATUS_GEOFENCE)
+    healthy = failsafe_health(link, navigation_health(link, PLANE_SENSORS))
     if not ap.airspeed_healthy:
         healthy &= ~M.MAV_SYS_STATUS_SENSOR_DIFFERENTIAL_PRESSURE
     if not ap.armed and ap.prearm_failures():
