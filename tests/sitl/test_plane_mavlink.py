@@ -143,3 +143,49 @@ def test_plane_mission_over_mavlink_takeoff_waypoints_landing_disarm():
         assert xt[len(xt) // 2] < 15.0
         assert max(abs(m.alt_error) for m in nav_flying) < 40.0
         assert ap.landed and not ap.armed
+
+
+def _pump_with_heartbeats(s, seconds: float) -> list[str]:
+    """Read for ``seconds`` of wall time, a GCS heartbeat every simulated second (as
+    autotest's, paced on the vehicle's time); the STATUSTEXTs."""
+    out, end, last_hb = [], time.monotonic() + seconds, -1e9
+    ap = s.server.sim.autopilot
+    while time.monotonic() < end:
+        if ap.time_s - last_hb >= 1.0:
+            s.send_heartbeat()
+            last_hb = ap.time_s
+        msg = s.mav.recv_match(blocking=True, timeout=0.1)
+        if msg is not None and msg.get_type() == "STATUSTEXT":
+            out.append(msg.text)
+    return out
+
+
+def test_plane_gcs_heartbeat_loss_returns_and_recovers_over_mavlink():
+    """FS_GCS_ENABL 1: a pymavlink GCS sends heartbeats while the aircraft climbs in TAKEOFF
+    and loiters; it stops: "GCS Failsafe On: RTL" and the HEARTBEAT says RTL (custom mode
+    11) and MAV_STATE_CRITICAL; it sends again: "GCS Failsafe Off", RTL kept.  Lockstep at
+    max, the heartbeats paced on simulation time, so their silence is counted in it
+    (sitl.mavlink.presence)."""
+    with sitl_instance("aerosonde", speedup=0, params={"FS_GCS_ENABL": 1}) as s:
+        s.wait_heartbeat(timeout=60)
+        s.send_heartbeat()
+        s.set_mode("TAKEOFF", timeout=120)
+        s.arm(timeout=180)
+        ap = s.server.sim.autopilot
+        end = time.monotonic() + 120
+        while time.monotonic() < end and not (not ap.landed and ap.altitude_above_home_m > 40.0):
+            _pump_with_heartbeats(s, 0.5)
+        assert ap.altitude_above_home_m > 40.0
+        s.set_mode("LOITER")
+        texts = _pump_with_heartbeats(s, 2.0)
+        assert not [t for t in texts if "Failsafe" in t] and ap.mode.name == "LOITER"
+        t_stop = ap.time_s
+        msg = s.wait_statustext("GCS Failsafe On", timeout=30)
+        assert msg.text == "GCS Failsafe On: RTL"
+        assert ap.time_s - t_stop >= ap.params["FS_LONG_TIMEOUT"]
+        hb = s.recv("HEARTBEAT", 10, lambda m: m.get_srcComponent() == 1 and m.custom_mode == 11)
+        assert hb.system_status == M.MAV_STATE_CRITICAL
+        texts = _pump_with_heartbeats(s, 2.0)
+        assert "GCS Failsafe Off" in texts
+        hb = s.recv("HEARTBEAT", 10, lambda m: m.get_srcComponent() == 1)
+        assert hb.custom_mode == 11 and hb.system_status == M.MAV_STATE_ACTIVE
