@@ -147,13 +147,14 @@ def test_plane_mission_over_mavlink_takeoff_waypoints_landing_disarm():
 
 def _pump_with_heartbeats(s, seconds: float) -> list[str]:
     """Read for ``seconds`` of wall time, a GCS heartbeat every simulated second (as
-    autotest's, paced on the vehicle's time); the STATUSTEXTs."""
+    autotest's, paced on the vehicle's time); the STATUSTEXTs.  ``s.last_hb_s``: the
+    vehicle's time of the last heartbeat sent."""
     out, end, last_hb = [], time.monotonic() + seconds, -1e9
     ap = s.server.sim.autopilot
     while time.monotonic() < end:
         if ap.time_s - last_hb >= 1.0:
             s.send_heartbeat()
-            last_hb = ap.time_s
+            last_hb = s.last_hb_s = ap.time_s
         msg = s.mav.recv_match(blocking=True, timeout=0.1)
         if msg is not None and msg.get_type() == "STATUSTEXT":
             out.append(msg.text)
@@ -179,10 +180,9 @@ def test_plane_gcs_heartbeat_loss_returns_and_recovers_over_mavlink():
         s.set_mode("LOITER")
         texts = _pump_with_heartbeats(s, 2.0)
         assert not [t for t in texts if "Failsafe" in t] and ap.mode.name == "LOITER"
-        t_stop = ap.time_s
         msg = s.wait_statustext("GCS Failsafe On", timeout=30)
         assert msg.text == "GCS Failsafe On: RTL"
-        assert ap.time_s - t_stop >= ap.params["FS_LONG_TIMEOUT"]
+        assert ap.time_s - s.last_hb_s >= ap.params["FS_LONG_TIMEOUT"]
         hb = s.recv("HEARTBEAT", 10, lambda m: m.get_srcComponent() == 1 and m.custom_mode == 11)
         assert hb.system_status == M.MAV_STATE_CRITICAL
         texts = _pump_with_heartbeats(s, 2.0)
