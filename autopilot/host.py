@@ -17,7 +17,7 @@ import logging
 import numpy as np
 
 from autopilot.ekf.filter import MAG_DELAY_S
-from autopilot.ekf.layout import FLAG_ATTITUDE, FLAG_CONST_POS_MODE, FLAG_POS_HORIZ_ABS, FLAG_PRED_POS_HORIZ_ABS
+from autopilot.ekf.layout import AID_NONE, FLAG_ATTITUDE, FLAG_CONST_POS_MODE, FLAG_POS_HORIZ_ABS, FLAG_PRED_POS_HORIZ_ABS
 from autopilot.estimate import euler_of_nb
 from autopilot.io import BatteryReading, Event, EventKind, GpsReading, PilotInput, Result, Severity
 from autopilot.layout import (G_TRUTH, M_BARO_ALT, M_BATT_V, M_DECL, M_DT, M_FLAGS, M_GPS_HACC, M_GPS_LAG,
@@ -192,6 +192,14 @@ class AutopilotHost:
         if self.g[G_TRUTH]:
             return self.st[S_INIT] > 0.0 and self.st[S_ALIGN_T] > 1.0
         return bool(self.nav.flags & FLAG_ATTITUDE)
+
+    @property
+    def relative_position_ok(self) -> bool:
+        """AP_AHRS::get_relative_position_NED_origin with EKF3 (getPosNE): an EKF origin and
+        the filter aiding (not in constant-position mode); truth: an origin."""
+        if self.origin is None:
+            return False
+        return bool(self.g[G_TRUTH]) or self.nav.e["aiding"] != AID_NONE
 
     @property
     def position_ok(self) -> bool:

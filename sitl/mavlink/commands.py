@@ -313,6 +313,8 @@ class CommandService:
     def condition_yaw(self, peer, p, frame):
         """CONDITION_YAW: angle 0..360 deg, direction -1/1, relative (1) or absolute (0)."""
         ap = self.link.ap
+        if self.link.sim.is_plane:           # ArduPlane has no CONDITION_YAW outside a mission
+            return UNSUPPORTED
         if not (0.0 <= p[0] <= 360.0 and p[3] in (0.0, 1.0)):
             return FAILED
         if ap.mode != self.link.modes.GUIDED:

@@ -144,11 +144,19 @@ class InputService:
         use_pos = not mask & IGNORE_POS
         use_vel = not mask & IGNORE_VEL
         yaw_v = None if mask & IGNORE_YAW else yaw
+        if self.link.sim.is_plane and not use_pos:
+            # ArduPlane's GUIDED takes a location (a loiter there), not a velocity or a yaw
+            self.text(peer, M.MAV_SEVERITY_WARNING, "Guided target refused: a plane needs a position")
+            return
         if use_pos and math.hypot(*pos) > MAX_TARGET_DISTANCE_M:
             self.text(peer, M.MAV_SEVERITY_WARNING, "Guided target refused: too far from the EKF origin")
             return
         if use_vel and math.hypot(*vel) > MAX_TARGET_SPEED_M_S:
             self.text(peer, M.MAV_SEVERITY_WARNING, "Guided target refused: velocity too high")
+            return
+        if self.link.sim.is_plane:
+            if math.hypot(*pos) <= MAX_TARGET_DISTANCE_M:
+                guided.set_position_target(pos)
             return
         rate_max = math.radians(ap.params["ATC_RATE_Y_MAX"]) or math.inf      # 0: no limit
         yaw_rate = max(-rate_max, min(rate_max, yaw_rate)) if math.isfinite(yaw_rate) else 0.0
@@ -168,6 +176,9 @@ class InputService:
             return
         if msg.type_mask & ATT_IGNORE_ATTITUDE:
             self.text(peer, M.MAV_SEVERITY_WARNING, "SET_ATTITUDE_TARGET: body rates only are unsupported")
+            return
+        if self.link.sim.is_plane:
+            self.text(peer, M.MAV_SEVERITY_WARNING, "SET_ATTITUDE_TARGET: unsupported on a plane")
             return
         thrust = 0.5 if msg.type_mask & ATT_IGNORE_THRUST else msg.thrust
         q = list(msg.q)

@@ -164,8 +164,13 @@ def global_position_int(link: VehicleLink) -> bytes:
         clamp_int(v[2] * 100, -32768, 32767), _heading_cdeg(ap.euler[2]))
 
 
-def local_position_ned(link: VehicleLink) -> bytes:
+def local_position_ned(link: VehicleLink) -> bytes | None:
+    """Only with a position relative to the EKF origin (GCS_MAVLINK::send_local_position:
+    none before the filter aids from its origin -- MAVSDK takes any LOCAL_POSITION_NED for
+    "local position ok")."""
     ap = link.ap
+    if not ap.relative_position_ok:
+        return None
     p, v = ap.position_ned, ap.velocity_ned
     return link.encoder.local_position_ned(link.time_boot_ms, p[0], p[1], p[2], v[0], v[1], v[2])
 

@@ -189,3 +189,38 @@ def test_plane_gcs_heartbeat_loss_returns_and_recovers_over_mavlink():
         assert "GCS Failsafe Off" in texts
         hb = s.recv("HEARTBEAT", 10, lambda m: m.get_srcComponent() == 1)
         assert hb.custom_mode == 11 and hb.system_status == M.MAV_STATE_ACTIVE
+
+
+def test_plane_guided_targets_over_mavlink():
+    """A plane's GUIDED takes a location (ArduPlane: a loiter there): DO_REPOSITION and
+    SET_POSITION_TARGET_GLOBAL_INT move the loiter; a velocity-only target and
+    SET_ATTITUDE_TARGET are refused with a STATUSTEXT, CONDITION_YAW is UNSUPPORTED --
+    none of them an error in the loop's handlers (they were AttributeErrors: the copter's
+    goto / set_velocity / set_yaw, ATC_RATE_Y_MAX)."""
+    with sitl_instance("aerosonde", speedup=0) as s:
+        s.wait_heartbeat(timeout=60)
+        s.set_mode("GUIDED", timeout=120)                 # once the position is known
+        ap = s.server.sim.autopilot
+        home = ap.location
+        s.mav.mav.command_int_send(s.mav.target_system, 1, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                                   M.MAV_CMD_DO_REPOSITION, 0, 0, -1, M.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE,
+                                   0, 0, int((home.lat_deg + 0.002) * 1e7), int(home.lon_deg * 1e7), 60.0)
+        ack = s.recv("COMMAND_ACK", 5, lambda m: m.command == M.MAV_CMD_DO_REPOSITION)
+        assert ack.result == M.MAV_RESULT_ACCEPTED
+        task = ap.mode_obj.task
+        assert abs(task.centre[0] - ap.position_ned[0] - 0.002 * 111_320) < 5
+        assert abs(task.height_m - ap.home_height_m - 60.0) < 1.0
+        s.mav.mav.set_position_target_global_int_send(
+            0, s.mav.target_system, 1, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, 0b110111111000,
+            int(home.lat_deg * 1e7), int((home.lon_deg + 0.002) * 1e7), 80.0, 0, 0, 0, 0, 0, 0, 0, 0)
+        s.pump(0.5)
+        task = ap.mode_obj.task
+        assert abs(task.centre[1] - ap.position_ned[1] - 0.002 * 111_320 * 0.8153) < 5
+        assert abs(task.height_m - ap.home_height_m - 80.0) < 1.0
+        s.mav.mav.set_position_target_local_ned_send(0, s.mav.target_system, 1, M.MAV_FRAME_LOCAL_NED,
+                                                     0b110111000111, 0, 0, 0, 5.0, 0, 0, 0, 0, 0, 0, 0)
+        assert s.wait_statustext("Guided target refused").text == "Guided target refused: a plane needs a position"
+        s.mav.mav.set_attitude_target_send(0, s.mav.target_system, 1, 0, [1, 0, 0, 0], 0, 0, 0, 0.5)
+        s.wait_statustext("SET_ATTITUDE_TARGET: unsupported on a plane")
+        assert s.command(M.MAV_CMD_CONDITION_YAW, 90, 0, 1, 0).result == M.MAV_RESULT_UNSUPPORTED
+        assert ap.mode_obj.task is task and s.server.stats["handler_errors"] == 0

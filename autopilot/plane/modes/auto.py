@@ -40,8 +40,19 @@ class Guided(LoiterMode):
 
     def set_target(self, loc: Location, relative_alt: bool = True) -> Result:
         ned = self.ap.ned_of(loc, relative_alt)
-        self.task = Loiter(self, ned[0:2], -ned[2], self.loiter_radius_m())
+        self.goto(ned)
         return Result.accept()
+
+    def goto(self, target_ned, yaw: float | None = None) -> bool:
+        """Fly to ``target_ned`` (NED m from the EKF origin) and loiter there at its height
+        (ArduPlane's set_guided_WP); an aircraft cannot hold a yaw, ``yaw`` is ignored."""
+        self.task = Loiter(self, np.asarray(target_ned[0:2], dtype=float), float(-target_ned[2]),
+                           self.loiter_radius_m())
+        return True
+
+    def set_position_target(self, pos_ned, vel_ned=(0.0, 0.0, 0.0), yaw: float | None = None) -> bool:
+        """SET_POSITION_TARGET_*: the position as :meth:`goto` (velocity and yaw unused)."""
+        return self.goto(pos_ned)
 
 
 class RTL(FlightMode):
