@@ -8,6 +8,7 @@ MISSION_CURRENT and MISSION_ITEM_REACHED, landed state from EXTENDED_SYS_STATE.
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import math
 
 import pytest
@@ -54,6 +55,17 @@ async def first(stream, condition, timeout: float, what: str):
         return await asyncio.wait_for(scan(), timeout)
     except asyncio.TimeoutError:
         raise AssertionError(f"MAVSDK: {what} not seen within {timeout} s") from None
+
+
+@contextlib.asynccontextmanager
+async def autopilot_system(port: int):
+    """A ground-station MAVSDK listening on UDP ``port`` and the autopilot it found there."""
+    config = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
+    async with Mavsdk(config) as sdk:
+        await sdk.add_any_connection(f"udpin://0.0.0.0:{port}")
+        system = await sdk.first_autopilot(timeout_s=30.0)
+        assert system is not None, "MAVSDK found no autopilot"
+        yield system
 
 
 async def fly(port: int, sitl) -> None:

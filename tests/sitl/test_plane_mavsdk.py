@@ -17,10 +17,9 @@ from sitl.missionfile import load_mission
 from sitl.testing import free_udp_port, sitl_server
 
 from tests.paths import MISSIONS
-from tests.sitl.test_mavsdk import first, poll, watch_health
+from tests.sitl.test_mavsdk import autopilot_system, first, poll, watch_health
 
 try:        # the package is a test dependency; skip only if its native library cannot load here
-    from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
     from mavsdk.asyncio.plugins.action import ActionAsync
     from mavsdk.asyncio.plugins.mission_raw import MissionItem, MissionRawAsync
     from mavsdk.asyncio.plugins.telemetry import FlightMode, LandedState, TelemetryAsync
@@ -44,11 +43,7 @@ def circuit_items() -> list[MissionItem]:
 
 
 async def fly(port: int, sitl) -> None:
-    config = Configuration.create_with_component_type(ComponentType.GROUND_STATION)
-    async with Mavsdk(config) as sdk:
-        await sdk.add_any_connection(f"udpin://0.0.0.0:{port}")
-        system = await sdk.first_autopilot(timeout_s=30.0)
-        assert system is not None, "MAVSDK found no autopilot"
+    async with autopilot_system(port) as system:
         telemetry, action, mission = TelemetryAsync(system), ActionAsync(system), MissionRawAsync(system)
         ap = sitl.server.sim.autopilot
         try:
