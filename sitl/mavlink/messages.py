@@ -82,21 +82,28 @@ def navigation_health(link: VehicleLink, healthy: int) -> int:
     return healthy
 
 
-def sensor_health(link: VehicleLink) -> int:
+def failsafe_health(link: VehicleLink, healthy: int) -> int:
+    """``healthy`` less the battery bit after a battery failsafe, the RC receiver's without
+    RC (or in its failsafe), and the geofence's while a fence is breached."""
     ap = link.ap
-    healthy = navigation_health(link, SENSORS_PRESENT)
     if ap.failsafe.battery_stage:
         healthy &= ~M.MAV_SYS_STATUS_SENSOR_BATTERY
     if not ap.failsafe.rc_ok():
         healthy &= ~M.MAV_SYS_STATUS_SENSOR_RC_RECEIVER
-    if prearm_failures(ap) and not ap.armed:
-        healthy &= ~M.MAV_SYS_STATUS_PREARM_CHECK
     # ArduPilot sets the geofence health bit whenever the fence has not failed, enabled or
     # not (GCS_MAVLINK::update_sensor_status_flags); MAVProxy announces "fence breach" on a
     # cleared bit, so a disabled fence must still read healthy
     healthy |= M.MAV_SYS_STATUS_GEOFENCE
     if ap.params["FENCE_ENABLE"] and ap.failsafe.fence_breach():
         healthy &= ~M.MAV_SYS_STATUS_GEOFENCE
+    return healthy
+
+
+def sensor_health(link: VehicleLink) -> int:
+    ap = link.ap
+    healthy = failsafe_health(link, navigation_health(link, SENSORS_PRESENT))
+    if prearm_failures(ap) and not ap.armed:
+        healthy &= ~M.MAV_SYS_STATUS_PREARM_CHECK
     return healthy
 
 
@@ -157,8 +164,13 @@ def global_position_int(link: VehicleLink) -> bytes:
         clamp_int(v[2] * 100, -32768, 32767), _heading_cdeg(ap.euler[2]))
 
 
-def local_position_ned(link: VehicleLink) -> bytes:
+def local_position_ned(link: VehicleLink) -> bytes | None:
+    """Only with a position relative to the EKF origin (GCS_MAVLINK::send_local_position:
+    none before the filter aids from its origin -- MAVSDK takes any LOCAL_POSITION_NED for
+    "local position ok")."""
     ap = link.ap
+    if not ap.relative_position_ok:
+        return None
     p, v = ap.position_ned, ap.velocity_ned
     return link.encoder.local_position_ned(link.time_boot_ms, p[0], p[1], p[2], v[0], v[1], v[2])
 
@@ -222,8 +234,7 @@ def battery_charge_state(link: VehicleLink) -> int:
     ap = link.ap
     if ap.battery.voltage_v <= 0.0:
         return M.MAV_BATTERY_CHARGE_STATE_UNHEALTHY
-    fs = ap.failsafe                    # None: no battery failsafe (the plane autopilot)
-    return CHARGE_STATES[fs.battery_stage if fs is not None else 0]
+    return CHARGE_STATES[ap.failsafe.battery_stage]
 
 
 def battery_status(link: VehicleLink) -> bytes:

@@ -143,3 +143,84 @@ def test_plane_mission_over_mavlink_takeoff_waypoints_landing_disarm():
         assert xt[len(xt) // 2] < 15.0
         assert max(abs(m.alt_error) for m in nav_flying) < 40.0
         assert ap.landed and not ap.armed
+
+
+def _pump_with_heartbeats(s, seconds: float) -> list[str]:
+    """Read for ``seconds`` of wall time, a GCS heartbeat every simulated second (as
+    autotest's, paced on the vehicle's time); the STATUSTEXTs.  ``s.last_hb_s``: the
+    vehicle's time of the last heartbeat sent."""
+    out, end, last_hb = [], time.monotonic() + seconds, -1e9
+    ap = s.server.sim.autopilot
+    while time.monotonic() < end:
+        if ap.time_s - last_hb >= 1.0:
+            s.send_heartbeat()
+            last_hb = s.last_hb_s = ap.time_s
+        msg = s.mav.recv_match(blocking=True, timeout=0.1)
+        if msg is not None and msg.get_type() == "STATUSTEXT":
+            out.append(msg.text)
+    return out
+
+
+def test_plane_gcs_heartbeat_loss_returns_and_recovers_over_mavlink():
+    """FS_GCS_ENABL 1: a pymavlink GCS sends heartbeats while the aircraft climbs in TAKEOFF
+    and loiters; it stops: "GCS Failsafe On: RTL" and the HEARTBEAT says RTL (custom mode
+    11) and MAV_STATE_CRITICAL; it sends again: "GCS Failsafe Off", RTL kept.  Lockstep at
+    max, the heartbeats paced on simulation time, so their silence is counted in it
+    (sitl.mavlink.presence)."""
+    with sitl_instance("aerosonde", speedup=0, params={"FS_GCS_ENABL": 1}) as s:
+        s.wait_heartbeat(timeout=60)
+        s.send_heartbeat()
+        s.set_mode("TAKEOFF", timeout=120)
+        s.arm(timeout=180)
+        ap = s.server.sim.autopilot
+        end = time.monotonic() + 120
+        while time.monotonic() < end and not (not ap.landed and ap.altitude_above_home_m > 40.0):
+            _pump_with_heartbeats(s, 0.5)
+        assert ap.altitude_above_home_m > 40.0
+        s.set_mode("LOITER")
+        texts = _pump_with_heartbeats(s, 2.0)
+        assert not [t for t in texts if "Failsafe" in t] and ap.mode.name == "LOITER"
+        msg = s.wait_statustext("GCS Failsafe On", timeout=30)
+        assert msg.text == "GCS Failsafe On: RTL"
+        assert ap.time_s - s.last_hb_s >= ap.params["FS_LONG_TIMEOUT"]
+        hb = s.recv("HEARTBEAT", 10, lambda m: m.get_srcComponent() == 1 and m.custom_mode == 11)
+        assert hb.system_status == M.MAV_STATE_CRITICAL
+        texts = _pump_with_heartbeats(s, 2.0)
+        assert "GCS Failsafe Off" in texts
+        hb = s.recv("HEARTBEAT", 10, lambda m: m.get_srcComponent() == 1)
+        assert hb.custom_mode == 11 and hb.system_status == M.MAV_STATE_ACTIVE
+
+
+def test_plane_guided_targets_over_mavlink():
+    """A plane's GUIDED takes a location (ArduPlane: a loiter there): DO_REPOSITION and
+    SET_POSITION_TARGET_GLOBAL_INT move the loiter; a velocity-only target and
+    SET_ATTITUDE_TARGET are refused with a STATUSTEXT, CONDITION_YAW is UNSUPPORTED --
+    none of them an error in the loop's handlers (they were AttributeErrors: the copter's
+    goto / set_velocity / set_yaw, ATC_RATE_Y_MAX)."""
+    with sitl_instance("aerosonde", speedup=0) as s:
+        s.wait_heartbeat(timeout=60)
+        s.set_mode("GUIDED", timeout=120)                 # once the position is known
+        ap = s.server.sim.autopilot
+        home = ap.location
+        s.mav.mav.command_int_send(s.mav.target_system, 1, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                                   M.MAV_CMD_DO_REPOSITION, 0, 0, -1, M.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE,
+                                   0, 0, int((home.lat_deg + 0.002) * 1e7), int(home.lon_deg * 1e7), 60.0)
+        ack = s.recv("COMMAND_ACK", 5, lambda m: m.command == M.MAV_CMD_DO_REPOSITION)
+        assert ack.result == M.MAV_RESULT_ACCEPTED
+        task = ap.mode_obj.task
+        assert abs(task.centre[0] - ap.position_ned[0] - 0.002 * 111_320) < 5
+        assert abs(task.height_m - ap.home_height_m - 60.0) < 1.0
+        s.mav.mav.set_position_target_global_int_send(
+            0, s.mav.target_system, 1, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, 0b110111111000,
+            int(home.lat_deg * 1e7), int((home.lon_deg + 0.002) * 1e7), 80.0, 0, 0, 0, 0, 0, 0, 0, 0)
+        s.pump(0.5)
+        task = ap.mode_obj.task
+        assert abs(task.centre[1] - ap.position_ned[1] - 0.002 * 111_320 * 0.8153) < 5
+        assert abs(task.height_m - ap.home_height_m - 80.0) < 1.0
+        s.mav.mav.set_position_target_local_ned_send(0, s.mav.target_system, 1, M.MAV_FRAME_LOCAL_NED,
+                                                     0b110111000111, 0, 0, 0, 5.0, 0, 0, 0, 0, 0, 0, 0)
+        assert s.wait_statustext("Guided target refused").text == "Guided target refused: a plane needs a position"
+        s.mav.mav.set_attitude_target_send(0, s.mav.target_system, 1, 0, [1, 0, 0, 0], 0, 0, 0, 0.5)
+        s.wait_statustext("SET_ATTITUDE_TARGET: unsupported on a plane")
+        assert s.command(M.MAV_CMD_CONDITION_YAW, 90, 0, 1, 0).result == M.MAV_RESULT_UNSUPPORTED
+        assert ap.mode_obj.task is task and s.server.stats["handler_errors"] == 0
