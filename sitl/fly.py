@@ -32,14 +32,13 @@ import numpy as np
 from autopilot.io import EventKind
 from autopilot.mission import (NAV_LAND, NAV_RETURN_TO_LAUNCH, NAV_TAKEOFF, NAV_WAYPOINT,
                                RELATIVE_FRAMES, MissionItem)
-from autopilot import ParameterTable
 from sitl import argtypes
 from sitl.estimate_errors import EstimateErrors
 from sitl.injection import Injections, apply_initial_sim_params, injections
 from sitl.mavlink.mission import fence_regions
 from sitl.missionfile import load_plan, save_mission
 from sitl.sim_params import SIM_PARAMS
-from sitl.simulation import SimConfig, Simulation, flyable_spec
+from sitl.simulation import SimConfig, Simulation, flyable_spec, vehicle_table
 from sitl.warmup import FIRST_RUN_S, compile_kernels, kernels_cold
 from skyloop.errors import MissionError, SkyloopError
 from vehicles import GeoPoint, WindSpec
@@ -143,7 +142,7 @@ def fly(items: list[MissionItem], config: SimConfig, timeout_s: float = 900.0,
     act); ``sim_hook(sim)``: called once the simulation exists (tests watch it);
     ``inject``: settings, GCS loss and gust during the flight (:mod:`sitl.injection`).
     ``config.params`` may hold ``SIM_*`` parameters: they act from the start."""
-    table = ParameterTable.for_vehicle(flyable_spec(config.vehicle).name, extra=SIM_PARAMS)
+    table = vehicle_table(flyable_spec(config.vehicle).name, extra=SIM_PARAMS)
     sim = Simulation(config, table=table)
     apply_initial_sim_params(sim)
     inject = inject if inject else None

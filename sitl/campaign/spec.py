@@ -254,12 +254,11 @@ def _read_turbulence(r: _Reader, value) -> list[str]:
 
 
 def _read_params(r: _Reader, spec: CampaignSpec, table, where: tuple, ranges: bool) -> dict:
-    from autopilot import ParameterTable
     from sitl.sim_params import SIM_PARAMS
-    from sitl.simulation import flyable_spec
+    from sitl.simulation import flyable_spec, vehicle_table
     if not isinstance(table, dict):
         raise r.error(where, "expected a table of NAME = value")
-    tables = [ParameterTable.for_vehicle(flyable_spec(v).name, extra=SIM_PARAMS) for v in spec.vehicles]
+    tables = [vehicle_table(flyable_spec(v).name, extra=SIM_PARAMS) for v in spec.vehicles]
     out = {}
     for name, value in table.items():
         at = where + (name,)
