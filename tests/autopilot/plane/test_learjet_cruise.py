@@ -22,8 +22,8 @@ CRUISE_ALT_M = 12168.0          # the mission's altitude AMSL: the trim's (the d
 
 
 def test_a_ground_start_is_refused_with_the_data_files_reason():
-    with pytest.raises(VehicleKindError, match="cannot start on the ground: the seed's stability "
-                                               "derivatives hold only near their flight condition"):
+    with pytest.raises(VehicleKindError, match="cannot start on the ground: the stability derivatives of Wilhelm's report "
+                                               "hold only near their flight condition"):
         Simulation(SimConfig(vehicle="learjet24"))
 
 
