@@ -142,7 +142,8 @@ def fly(items: list[MissionItem], config: SimConfig, timeout_s: float = 900.0,
     act); ``sim_hook(sim)``: called once the simulation exists (tests watch it);
     ``inject``: settings, GCS loss and gust during the flight (:mod:`sitl.injection`).
     ``config.params`` may hold ``SIM_*`` parameters: they act from the start."""
-    table = vehicle_table(flyable_spec(config.vehicle).name, extra=SIM_PARAMS)
+    table = vehicle_table(flyable_spec(config.vehicle, airborne=config.start_state is not None).name,
+                          extra=SIM_PARAMS)
     sim = Simulation(config, table=table)
     apply_initial_sim_params(sim)
     inject = inject if inject else None

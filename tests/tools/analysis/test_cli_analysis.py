@@ -70,9 +70,12 @@ def test_bad_vehicle_is_a_clear_error():
                                      ("fly", "--no-log", "--mission",
                                       str(SQUARE)),
                                      ("bench", "--no-log", "--repeat", "1")])
-def test_aircraft_given_to_the_multirotor_autopilot_is_a_clear_error(command):
-    proc = skyloop(command[0], "--vehicle", "aerosonde", *command[1:], check=False)
+def test_an_aircraft_without_a_ground_start_is_a_clear_error(command):
+    """The aircraft fly now (issue 12); the Learjet's derivatives hold only at cruise, so a
+    ground start -- what run, fly and bench would give it -- is refused with its data file's
+    reason and what to do instead."""
+    proc = skyloop(command[0], "--vehicle", "learjet24", *command[1:], check=False)
     assert proc.returncode == 2
-    assert "aerosonde is a fixed-wing aircraft: the internal autopilot" in proc.stderr
-    assert "skyloop response --vehicle aerosonde --nonlinear" in proc.stderr
+    assert "learjet24 cannot start on the ground: the stability derivatives" in proc.stderr
+    assert "skyloop response --vehicle learjet24 --nonlinear" in proc.stderr
     assert "Traceback" not in proc.stderr
