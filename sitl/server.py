@@ -382,8 +382,8 @@ class SitlServer:
         """Paced runs only: after the warm-up (seconds on a first run's compiling), run the
         simulation ahead in lockstep -- the vehicle on the ground, the navigation filter
         aligning, the beacon still answering -- until its clock shows the wall time since
-        the sockets opened (times ``--speedup``), as an autopilot's boot clock counts from
-        power-on.  The alignment's ~30 s then overlap the compiling instead of following
+        power-on (``powered_on_at``; times ``--speedup``), as an autopilot's boot clock
+        counts.  The alignment's ~30 s then overlap the compiling instead of following
         it.  The simulation's events and the recording are kept; telemetry starts after."""
         speedup = self.cfg.speedup
         if not speedup or not self.sim.autopilot.landed:

@@ -10,8 +10,9 @@ rate loop up and saturate the mixer, and a Y6 never left the ground).  It has le
 ground once the throttle reaches min(TKOFF_THR_MAX, 0.9), or it climbs faster than a
 tenth of WPNAV_SPEED_UP, or it accelerates upwards at more than half the takeoff's
 vertical acceleration limit (ArduCopter's WPNAV_ACCEL_Z default, 1 m/s^2); then the
-flight mode flies the climb from where the vehicle is, its altitude loop continuing from
-the ramp's throttle (not from the hover estimate).
+flight mode flies the climb from where the vehicle is, its target starting at the
+vehicle's climb rate (``FlightMode.climb_from_here``); a takeoff that settles back onto
+its feet runs the ramp again (:meth:`LiftoffRamp.resume`).
 """
 from __future__ import annotations
 
